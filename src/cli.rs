@@ -1,0 +1,180 @@
+//! Command-line interface.
+
+use crate::error::{Error, Result};
+use crate::metrics::fmt;
+use crate::record::{self, AtomicFile};
+use crate::robots::{self, RunOutput};
+use crate::scenario::Scenario;
+use clap::{Parser, Subcommand};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// rehabsim: rehabilitation robots and human limbs co-simulated on rapier, recorded to Rerun.
+#[derive(Debug, Parser)]
+#[command(name = "rehabsim", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one scenario: print its metrics, write a Rerun recording (and optionally JSON, CSV).
+    Run(RunArgs),
+}
+
+/// Arguments of `run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// Where to write the Rerun recording (default: `<scenario name>.rrd` when the scenario
+    /// records, which is the default).
+    #[arg(long)]
+    pub rrd: Option<PathBuf>,
+    /// Do not write a recording.
+    #[arg(long, conflicts_with = "rrd")]
+    pub no_rrd: bool,
+    /// Write the metrics as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the time series as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Override a scenario value by its dotted key, e.g. `--set controller.kd=50`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Entry point of the binary: parses arguments, runs, prints errors once, sets the exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The result of `run` with its timing.
+pub struct Timed {
+    /// The run.
+    pub output: RunOutput,
+    /// Wall time of the simulation loop and recording, s.
+    pub wall_time_s: f64,
+}
+
+/// Runs a prepared scenario and writes its recording; times both.
+pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool) -> Result<Timed> {
+    let prepared = robots::prepare(scenario)?;
+    if let Some(p) = rrd {
+        AtomicFile::new(p)?;
+    }
+    let start = Instant::now();
+    let output = prepared.simulate(keep_trace || rrd.is_some())?;
+    if let Some(p) = rrd {
+        record::rerun::write_rrd(&output.trace, &format!("rehabsim/{}", output.scenario), p)?;
+    }
+    Ok(Timed {
+        output,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The JSON report of a run.
+pub fn json_report(t: &Timed) -> serde_json::Value {
+    serde_json::json!({
+        "scenario": t.output.scenario,
+        "robot": t.output.robot,
+        "sim_time_s": t.output.sim_time_s,
+        "wall_time_s": t.wall_time_s,
+        "physics_steps": t.output.physics_steps,
+        "metrics": t.output.metrics.to_json(),
+    })
+}
+
+fn run(args: &RunArgs) -> Result<()> {
+    let scenario = Scenario::load(&args.scenario, &args.set)?;
+    // Fail on unwritable outputs before spending time on the simulation.
+    for p in [&args.json, &args.csv].into_iter().flatten() {
+        AtomicFile::new(p)?;
+    }
+    let prepared_records = robots::prepare(&scenario)?.record_by_default();
+    let rrd = match (&args.rrd, args.no_rrd) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => None,
+        (None, false) if prepared_records => {
+            Some(PathBuf::from(format!("{}.rrd", scenario.meta.name)))
+        }
+        (None, false) => None,
+    };
+    let timed = run_and_record(&scenario, rrd.as_deref(), args.csv.is_some())?;
+    print_table(&timed);
+    if let Some(p) = &rrd {
+        println!("recording: {}", p.display());
+    }
+    if let Some(p) = &args.json {
+        let text =
+            serde_json::to_string_pretty(&json_report(&timed)).map_err(|e| Error::Write {
+                path: p.clone(),
+                message: e.to_string(),
+            })?;
+        AtomicFile::new(p)?.write_all(text.as_bytes())?;
+    }
+    if let Some(p) = &args.csv {
+        record::csv::write_csv(&timed.output.trace, p)?;
+    }
+    Ok(())
+}
+
+/// Prints the metrics as a Markdown table, with the published figures beside them.
+pub fn print_table(t: &Timed) {
+    let o = &t.output;
+    println!(
+        "scenario {} (robot {}): {} s simulated in {} physics steps, wall {:.3} s",
+        o.scenario,
+        o.robot,
+        fmt(o.sim_time_s),
+        o.physics_steps,
+        t.wall_time_s
+    );
+    let rows = o.metrics.rows();
+    let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(6).max(6);
+    let has_ref = !o.reference.is_empty();
+    if has_ref {
+        println!(
+            "| {:width$} | {:>12} | {:>12} |",
+            "metric", "rehabsim", "paper"
+        );
+        println!(
+            "|{}|{}|{}|",
+            "-".repeat(width + 2),
+            "-".repeat(14),
+            "-".repeat(14)
+        );
+    } else {
+        println!("| {:width$} | {:>12} |", "metric", "value");
+        println!("|{}|{}|", "-".repeat(width + 2), "-".repeat(14));
+    }
+    for (k, v) in rows {
+        if has_ref {
+            let r = o
+                .reference
+                .iter()
+                .find(|(rk, _)| *rk == k)
+                .map(|(_, x)| fmt(*x))
+                .unwrap_or_default();
+            println!("| {k:width$} | {v:>12} | {r:>12} |");
+        } else {
+            println!("| {k:width$} | {v:>12} |");
+        }
+    }
+}

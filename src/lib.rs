@@ -1,0 +1,26 @@
+//! # rehabsim
+//!
+//! Rehabilitation robots and the human limbs they move, simulated together on a rigid-body
+//! engine (rapier), driven by the controllers their papers publish, recorded to Rerun, and
+//! checked against the papers' analytic models.
+//!
+//! Layers, each a module:
+//! - [`model`]: URDF → immutable planar model (bodies, joints, frames). The `mjModel`.
+//! - [`physics`]: the run's state, a rapier multibody world built from the model. The `mjData`.
+//! - [`scenario`]: TOML scenario files, shared sections and `--set` overrides.
+//! - [`robots`]: one module per robot (model assembly, controller, patient, metrics).
+//! - [`trace`], [`metrics`], [`record`]: observers of a run and their file writers.
+//! - [`cli`]: the command line on top.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod metrics;
+pub mod model;
+pub mod physics;
+pub mod record;
+pub mod robots;
+pub mod scenario;
+pub mod trace;
+
+pub use error::{Error, Result};

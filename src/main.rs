@@ -1,0 +1,5 @@
+//! The `rehabsim` command: a thin layer over the library.
+
+fn main() -> std::process::ExitCode {
+    rehabsim::cli::main()
+}

@@ -1,0 +1,180 @@
+//! The planar model: what a URDF file describes, projected onto the sagittal plane, immutable.
+//!
+//! This is rehabsim's `mjModel`. It holds bodies, joints and named frames; it never changes
+//! during a run. The run's state lives in [`crate::physics::World`].
+//!
+//! # Plane and sign conventions
+//! URDF's x (forward) and z (up) become the plane's x and y. A point `(x, y, z)` in a URDF frame
+//! becomes `[x, z]`. Planar angles are counter-clockwise when the plane is drawn with x to the
+//! right and z up, i.e. a rotation about URDF's **−y**. A revolute joint's coordinate is reported
+//! as URDF defines it: a right-handed rotation about the joint's declared axis, so a joint with
+//! axis `0 1 0` turns clockwise in the plane (its planar sign is −1) and one with `0 -1 0`
+//! counter-clockwise. A prismatic joint's coordinate is the displacement along its axis.
+
+pub mod urdf;
+
+/// A rigid transform of the plane: `[x, y]` translation then a counter-clockwise rotation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose2 {
+    /// Translation, m.
+    pub translation: [f64; 2],
+    /// Rotation, rad, counter-clockwise.
+    pub angle: f64,
+}
+
+impl Pose2 {
+    /// The identity transform.
+    pub const IDENTITY: Pose2 = Pose2 {
+        translation: [0.0, 0.0],
+        angle: 0.0,
+    };
+
+    /// A transform from a translation (m) and an angle (rad).
+    pub fn new(translation: [f64; 2], angle: f64) -> Self {
+        Self { translation, angle }
+    }
+
+    /// Rotates a vector by this pose's angle.
+    pub fn rotate(&self, v: [f64; 2]) -> [f64; 2] {
+        let (s, c) = self.angle.sin_cos();
+        [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+    }
+
+    /// Maps a point given in the child frame into the parent frame.
+    pub fn transform_point(&self, p: [f64; 2]) -> [f64; 2] {
+        let r = self.rotate(p);
+        [r[0] + self.translation[0], r[1] + self.translation[1]]
+    }
+
+    /// `self * rhs`: first `rhs`, then `self` (`a_from_c = a_from_b * b_from_c`).
+    pub fn compose(&self, rhs: &Pose2) -> Pose2 {
+        Pose2 {
+            translation: self.transform_point(rhs.translation),
+            angle: self.angle + rhs.angle,
+        }
+    }
+}
+
+/// A body of the model: a URDF link that has mass, or the fixed root.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    /// The URDF link name.
+    pub name: String,
+    /// Mass, kg (0 for the fixed root).
+    pub mass_kg: f64,
+    /// Centre of mass in the link frame, m.
+    pub com_in_link: [f64; 2],
+    /// Moment of inertia about the centre of mass, normal to the plane (URDF `iyy`), kg·m².
+    pub inertia_kgm2: f64,
+    /// The joint whose child this link is (`None` for the root).
+    pub parent_joint: Option<usize>,
+}
+
+/// What a moving joint allows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointKind {
+    /// Rotation about the plane normal. `planar_sign` is +1 when the URDF axis is `0 -1 0`
+    /// (counter-clockwise in the plane) and −1 when it is `0 1 0`.
+    Revolute {
+        /// Planar angle = `planar_sign` × joint coordinate.
+        planar_sign: f64,
+    },
+    /// Translation along an in-plane axis (unit vector in the joint frame).
+    Prismatic {
+        /// Unit axis in the joint frame.
+        axis: [f64; 2],
+    },
+}
+
+/// A passive spring on a joint coordinate: effort = −stiffness · (q − reference).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointSpring {
+    /// N·m/rad for a revolute joint, N/m for a prismatic one.
+    pub stiffness: f64,
+    /// Rest coordinate, rad or m.
+    pub reference: f64,
+}
+
+/// A moving joint between two bodies.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Joint {
+    /// The URDF joint name.
+    pub name: String,
+    /// Revolute or prismatic.
+    pub kind: JointKind,
+    /// Index of the parent body in [`PlanarModel::links`].
+    pub parent: usize,
+    /// Index of the child body.
+    pub child: usize,
+    /// The joint frame (= child link frame at q = 0) in the parent link frame.
+    pub parent_from_joint: Pose2,
+    /// Viscous damping (URDF `<dynamics damping>`), N·m·s/rad or N·s/m. 0 when absent.
+    pub damping: f64,
+    /// Coordinate limits `[lower, upper]` in rad or m, when the URDF gives them.
+    pub limits: Option<[f64; 2]>,
+    /// The passive spring (rehabsim extension `<rehabsim:spring>`), if any.
+    pub spring: Option<JointSpring>,
+}
+
+/// A named point fixed to a body: a massless URDF link on a fixed joint, folded into its body.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    /// The URDF link name of the frame.
+    pub name: String,
+    /// Index of the body it is fixed to.
+    pub link: usize,
+    /// Its origin in that body's link frame, m.
+    pub point_in_link: [f64; 2],
+}
+
+/// A planar multibody model, built from URDF. Immutable once loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlanarModel {
+    /// The URDF robot name.
+    pub name: String,
+    /// Where it was loaded from (for error messages).
+    pub source: String,
+    /// Bodies; index 0 is the fixed root ("world").
+    pub links: Vec<Link>,
+    /// Moving joints, ordered so that a joint's parent body comes before its child.
+    pub joints: Vec<Joint>,
+    /// Named frames (cuffs, anchors, any massless link on a fixed joint).
+    pub frames: Vec<Frame>,
+}
+
+impl PlanarModel {
+    /// Index of the body called `name`.
+    pub fn link_index(&self, name: &str) -> Option<usize> {
+        self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Index of the joint called `name`.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Index of the frame called `name`. A body's own link frame is also a frame (its origin).
+    pub fn frame_index(&self, name: &str) -> Option<usize> {
+        self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// Number of generalised coordinates (one per moving joint).
+    pub fn ndofs(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Pose of every body's link frame in the world for joint coordinates `q` (one per joint).
+    pub fn forward_kinematics(&self, q: &[f64]) -> Vec<Pose2> {
+        let mut poses = vec![Pose2::IDENTITY; self.links.len()];
+        for (j, joint) in self.joints.iter().enumerate() {
+            let motion = match joint.kind {
+                JointKind::Revolute { planar_sign } => Pose2::new([0.0, 0.0], planar_sign * q[j]),
+                JointKind::Prismatic { axis } => Pose2::new([axis[0] * q[j], axis[1] * q[j]], 0.0),
+            };
+            poses[joint.child] = poses[joint.parent]
+                .compose(&joint.parent_from_joint)
+                .compose(&motion);
+        }
+        poses
+    }
+}

@@ -1,0 +1,389 @@
+//! The run's physical state: a rapier multibody world built from a [`PlanarModel`].
+//!
+//! This is rehabsim's `mjData`. [`World`] owns the rapier sets; everything outside this module
+//! talks to it in the model's terms: joint coordinates in URDF's convention, frames by index,
+//! forces in the plane. Controllers never see it: they get sensor readings from the robot module.
+//!
+//! # How the model maps onto rapier
+//! - The root link is a fixed rigid body; every moving link is a dynamic rigid body with the
+//!   URDF's mass, centre of mass and `iyy` as its additional mass properties (no colliders), and
+//!   `can_sleep(false)` (bodies without colliders would otherwise fall asleep and freeze).
+//! - Every moving joint is a multibody joint (reduced coordinates). Its damping is the URDF's
+//!   `<dynamics damping>` or zero: rapier's default of 0.1 per DOF is overwritten. Springs use
+//!   rapier's implicit multibody joint springs; limits use the joint's limit constraint.
+//! - Applied loads (cable tensions, joint efforts) are user forces, cleared by
+//!   [`World::clear_loads`] and re-applied every physics step.
+//!
+//! # Limitations
+//! - Tree topologies only for now; a closed loop needs a loop-closing impulse joint.
+
+use crate::error::{Error, Result};
+use crate::model::{JointKind, PlanarModel, Pose2};
+use rapier2d_f64::prelude::*;
+
+/// Settings of the rigid-body integrator.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsSettings {
+    /// Physics step, s. Default 1 ms.
+    pub dt_s: f64,
+    /// rapier's `num_solver_iterations` (its substeps). Default 4, rapier's own default.
+    pub solver_iterations: usize,
+    /// Gravity in the plane, m/s². Default `[0, -9.81]` (URDF −z).
+    pub gravity_mps2: [f64; 2],
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            solver_iterations: 4,
+            gravity_mps2: [0.0, -9.81],
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug)]
+struct JointSlot {
+    handle: MultibodyJointHandle,
+    kind: JointKind,
+    /// Index of the free DOF in rapier's spatial coordinates (0 = x, 1 = y, 2 = angle).
+    axis: usize,
+    /// rapier coordinate = `sign` × model coordinate.
+    sign: f64,
+    /// The multibody link id of the child body (filled in once the tree is built).
+    link_id: usize,
+    child: usize,
+    parent: usize,
+    /// The joint frame in the parent body's frame.
+    parent_from_joint: Pose2,
+}
+
+/// A multibody world in motion: bodies, joints and the loads applied this step.
+pub struct World {
+    physics: PhysicsWorld,
+    bodies: Vec<RigidBodyHandle>,
+    joints: Vec<JointSlot>,
+    frames: Vec<(usize, [f64; 2])>,
+    steps: u64,
+}
+
+fn v(p: [f64; 2]) -> Vector {
+    Vector::new(p[0], p[1])
+}
+
+impl World {
+    /// Builds the rapier world for `model`, at its zero configuration.
+    pub fn new(model: &PlanarModel, settings: &PhysicsSettings) -> Result<Self> {
+        if !(settings.dt_s.is_finite() && settings.dt_s > 0.0) {
+            return Err(Error::Simulation(format!(
+                "physics step must be positive, got {} s",
+                settings.dt_s
+            )));
+        }
+        if settings.solver_iterations == 0 {
+            return Err(Error::Simulation(
+                "solver_iterations must be at least 1".into(),
+            ));
+        }
+        let mut physics = PhysicsWorld::new();
+        physics.gravity = v(settings.gravity_mps2);
+        physics.integration_parameters.dt = settings.dt_s;
+        physics.integration_parameters.num_solver_iterations = settings.solver_iterations;
+
+        let poses = model.forward_kinematics(&vec![0.0; model.ndofs()]);
+        let mut bodies = Vec::with_capacity(model.links.len());
+        for (i, link) in model.links.iter().enumerate() {
+            let pose = Pose::new(v(poses[i].translation), poses[i].angle);
+            let builder = if link.parent_joint.is_none() {
+                RigidBodyBuilder::fixed().pose(pose)
+            } else {
+                RigidBodyBuilder::dynamic()
+                    .pose(pose)
+                    .can_sleep(false)
+                    .additional_mass_properties(MassProperties::new(
+                        v(link.com_in_link),
+                        link.mass_kg,
+                        link.inertia_kgm2,
+                    ))
+            };
+            bodies.push(physics.bodies.insert(builder.build()));
+        }
+
+        let mut joints = Vec::with_capacity(model.joints.len());
+        for joint in &model.joints {
+            let (locked, axis, sign, frame_angle) = match joint.kind {
+                JointKind::Revolute { planar_sign } => (
+                    JointAxesMask::LOCKED_REVOLUTE_AXES,
+                    2usize,
+                    planar_sign,
+                    0.0,
+                ),
+                JointKind::Prismatic { axis } => (
+                    JointAxesMask::LOCKED_PRISMATIC_AXES,
+                    0usize,
+                    1.0,
+                    axis[1].atan2(axis[0]),
+                ),
+            };
+            // The free axis of a prismatic joint is the joint frame's x: rotate both local frames
+            // so that x is the URDF axis.
+            let frame1 = Pose::new(
+                v(joint.parent_from_joint.translation),
+                joint.parent_from_joint.angle + frame_angle,
+            );
+            let frame2 = Pose::new(Vector::ZERO, frame_angle);
+            let mut data = GenericJointBuilder::new(locked)
+                .local_frame1(frame1)
+                .local_frame2(frame2)
+                .build();
+            if let Some([lo, hi]) = joint.limits {
+                let (a, b) = (sign * lo, sign * hi);
+                let joint_axis = if axis == 2 {
+                    JointAxis::AngX
+                } else {
+                    JointAxis::LinX
+                };
+                data.set_limits(joint_axis, [a.min(b), a.max(b)]);
+            }
+            let handle = physics
+                .multibody_joints
+                .insert(bodies[joint.parent], bodies[joint.child], data, true)
+                .ok_or_else(|| {
+                    Error::Simulation(format!(
+                        "joint '{}' would close a kinematic loop; rapier multibodies are trees",
+                        joint.name
+                    ))
+                })?;
+            joints.push(JointSlot {
+                handle,
+                link_id: 0,
+                kind: joint.kind,
+                axis,
+                sign,
+                child: joint.child,
+                parent: joint.parent,
+                parent_from_joint: joint.parent_from_joint,
+            });
+        }
+
+        let mut world = Self {
+            physics,
+            bodies,
+            joints,
+            frames: model
+                .frames
+                .iter()
+                .map(|f| (f.link, f.point_in_link))
+                .collect(),
+            steps: 0,
+        };
+        // Damping and springs are per DOF of the multibody: set what the model says, so that
+        // rapier's default damping of 0.1 never leaks in.
+        for (slot, joint) in world.joints.iter_mut().zip(&model.joints) {
+            let (mb, link_id) = world
+                .physics
+                .multibody_joints
+                .get_mut(slot.handle)
+                .ok_or_else(|| Error::Simulation("multibody joint vanished".into()))?;
+            let dof = mb
+                .link(link_id)
+                .map(|l| l.assembly_id())
+                .ok_or_else(|| Error::Simulation("multibody link vanished".into()))?;
+            slot.link_id = link_id;
+            mb.damping_mut()[dof] = joint.damping;
+            if let Some(spring) = joint.spring {
+                if let Some(link) = mb.link_mut(link_id) {
+                    link.joint.set_spring(
+                        slot.axis,
+                        spring.stiffness,
+                        slot.sign * spring.reference,
+                    );
+                }
+            }
+        }
+        world.set_state(&vec![0.0; model.ndofs()], &vec![0.0; model.ndofs()])?;
+        Ok(world)
+    }
+
+    /// Number of physics steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Physics step, s.
+    pub fn dt_s(&self) -> f64 {
+        self.physics.integration_parameters.dt
+    }
+
+    /// Sets joint coordinates `q` and rates `qd` (model convention, one per joint).
+    pub fn set_state(&mut self, q: &[f64], qd: &[f64]) -> Result<()> {
+        if q.len() != self.joints.len() || qd.len() != self.joints.len() {
+            return Err(Error::Simulation(format!(
+                "expected {} joint coordinates, got {} and {}",
+                self.joints.len(),
+                q.len(),
+                qd.len()
+            )));
+        }
+        let Some(first) = self.joints.first() else {
+            return Ok(());
+        };
+        let bodies = &mut self.physics.bodies;
+        let mbs = &mut self.physics.multibody_joints;
+        let (mb, _) = mbs
+            .get_mut(first.handle)
+            .ok_or_else(|| Error::Simulation("multibody joint vanished".into()))?;
+        // Fixes the root's type and the DOF count before displacements (see NOTES).
+        mb.forward_kinematics(bodies, true);
+        let n = mb.ndofs();
+        let mut disp = vec![0.0; n];
+        let mut vel = vec![0.0; n];
+        for (i, slot) in self.joints.iter().enumerate() {
+            let link = mb
+                .link(slot.link_id)
+                .ok_or_else(|| Error::Simulation("multibody link vanished".into()))?;
+            let dof = link.assembly_id();
+            let current = link.joint.coords()[slot.axis];
+            disp[dof] = slot.sign * q[i] - current;
+            vel[dof] = slot.sign * qd[i];
+        }
+        mb.apply_displacements(&disp);
+        mb.generalized_velocity_mut().copy_from_slice(&vel);
+        mb.forward_kinematics(bodies, true);
+        mb.update_rigid_bodies(bodies, true);
+        Ok(())
+    }
+
+    fn coord(&self, i: usize) -> (f64, f64) {
+        let slot = &self.joints[i];
+        match self.physics.multibody_joints.get(slot.handle) {
+            Some((mb, link_id)) => match mb.link(link_id) {
+                Some(link) => (
+                    slot.sign * link.joint.coords()[slot.axis],
+                    slot.sign * mb.joint_velocity(link)[0],
+                ),
+                None => (f64::NAN, f64::NAN),
+            },
+            None => (f64::NAN, f64::NAN),
+        }
+    }
+
+    /// Joint coordinates (rad or m), model convention, into `out`.
+    pub fn joint_positions(&self, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.joints.len()) {
+            *o = self.coord(i).0;
+        }
+    }
+
+    /// Joint rates (rad/s or m/s), model convention, into `out`.
+    pub fn joint_velocities(&self, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate().take(self.joints.len()) {
+            *o = self.coord(i).1;
+        }
+    }
+
+    /// World pose of a body's link frame.
+    pub fn link_pose(&self, link: usize) -> Pose2 {
+        let p = self.physics.bodies[self.bodies[link]].position();
+        Pose2::new([p.translation.x, p.translation.y], p.rotation.angle())
+    }
+
+    /// World position of a frame, m.
+    pub fn frame_position(&self, frame: usize) -> [f64; 2] {
+        let (link, p) = self.frames[frame];
+        self.link_pose(link).transform_point(p)
+    }
+
+    /// World linear velocity of a body point given in its link frame, m/s.
+    pub fn point_velocity(&self, link: usize, point_in_link: [f64; 2]) -> [f64; 2] {
+        let rb = &self.physics.bodies[self.bodies[link]];
+        let p = self.link_pose(link).transform_point(point_in_link);
+        let vel = rb.velocity_at_point(v(p));
+        [vel.x, vel.y]
+    }
+
+    /// Adds a force (N, world frame) at a frame's current position, for this step.
+    pub fn apply_force_at_frame(&mut self, frame: usize, force: [f64; 2]) {
+        let (link, _) = self.frames[frame];
+        let p = self.frame_position(frame);
+        self.apply_force_at_point(link, force, p);
+    }
+
+    /// Adds a force (N, world frame) at a world point on a body, for this step.
+    pub fn apply_force_at_point(&mut self, link: usize, force: [f64; 2], point: [f64; 2]) {
+        if let Some(rb) = self.physics.bodies.get_mut(self.bodies[link]) {
+            rb.add_force_at_point(v(force), v(point), false);
+        }
+    }
+
+    /// Adds a joint effort (N·m or N, model convention), equal and opposite on child and parent.
+    pub fn apply_joint_effort(&mut self, joint: usize, effort: f64) {
+        let slot = self.joints[joint];
+        match slot.kind {
+            JointKind::Revolute { .. } => {
+                let tau = slot.sign * effort;
+                for (link, t) in [(slot.child, tau), (slot.parent, -tau)] {
+                    if let Some(rb) = self.physics.bodies.get_mut(self.bodies[link]) {
+                        rb.add_torque(t, false);
+                    }
+                }
+            }
+            JointKind::Prismatic { axis } => {
+                let parent_pose = self.link_pose(slot.parent);
+                let joint_pose = parent_pose.compose(&slot.parent_from_joint);
+                let dir = joint_pose.rotate(axis);
+                let at = self.link_pose(slot.child).translation;
+                self.apply_force_at_point(slot.child, [dir[0] * effort, dir[1] * effort], at);
+                self.apply_force_at_point(slot.parent, [-dir[0] * effort, -dir[1] * effort], at);
+            }
+        }
+    }
+
+    /// Removes every load applied since the last call.
+    pub fn clear_loads(&mut self) {
+        for &h in &self.bodies {
+            if let Some(rb) = self.physics.bodies.get_mut(h) {
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+        }
+    }
+
+    /// Advances one physics step with the loads applied so far.
+    pub fn step(&mut self) {
+        self.physics.step();
+        self.steps += 1;
+    }
+
+    /// Kinetic energy of all bodies, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.bodies
+            .iter()
+            .map(|&h| {
+                let rb = &self.physics.bodies[h];
+                if rb.is_dynamic() {
+                    rb.kinetic_energy()
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    }
+
+    /// Gravitational potential energy of all bodies (zero at the world origin), J.
+    pub fn potential_energy(&self) -> f64 {
+        let g = self.physics.gravity;
+        self.bodies
+            .iter()
+            .map(|&h| {
+                let rb = &self.physics.bodies[h];
+                if rb.is_dynamic() {
+                    let c = rb.center_of_mass();
+                    -rb.mass() * (g.x * c.x + g.y * c.y)
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    }
+}

@@ -1,0 +1,31 @@
+//! CSV writer: one row per trace sample, `t_s`, `step`, then every series by its CSV name.
+
+use super::AtomicFile;
+use crate::error::Result;
+use crate::trace::Trace;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// Renders the trace's series as CSV text.
+pub fn to_csv(trace: &Trace) -> String {
+    let mut out = String::from("t_s,step");
+    for s in &trace.series {
+        out.push(',');
+        out.push_str(&s.csv_name);
+    }
+    out.push('\n');
+    for i in 0..trace.len() {
+        let _ = write!(out, "{},{}", trace.time_s[i], trace.step[i]);
+        for s in &trace.series {
+            let _ = write!(out, ",{}", s.values[i]);
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Writes the trace's series to `path` atomically.
+pub fn write_csv(trace: &Trace, path: &Path) -> Result<()> {
+    let file = AtomicFile::new(path)?;
+    file.write_all(to_csv(trace).as_bytes())
+}

@@ -1,0 +1,254 @@
+//! The cable leg's scenario file format.
+
+use crate::scenario::{Meta, PhysicsSection, RecordSection};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// A per-joint setting: one number for both joints, or `[hip, knee]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum PerJoint {
+    /// The same for hip and knee.
+    Both(f64),
+    /// `[hip, knee]`.
+    Each([f64; 2]),
+}
+
+impl PerJoint {
+    /// As `[hip, knee]`.
+    pub fn get(&self) -> [f64; 2] {
+        match *self {
+            PerJoint::Both(x) => [x, x],
+            PerJoint::Each(v) => v,
+        }
+    }
+}
+
+/// The whole file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CableLegFile {
+    /// `[scenario]`.
+    pub scenario: Meta,
+    /// `[physics]`.
+    #[serde(default)]
+    pub physics: PhysicsSection,
+    /// `[record]`.
+    #[serde(default)]
+    pub record: RecordSection,
+    /// `[model]`.
+    pub model: ModelSection,
+    /// `[controller]`.
+    pub controller: ControllerSection,
+    /// `[[cables]]`, four of them: two on the thigh, then two on the shank.
+    pub cables: Vec<CableSection>,
+    /// `[patient]`.
+    #[serde(default)]
+    pub patient: PatientSection,
+    /// `[resistive]`.
+    #[serde(default)]
+    pub resistive: ResistiveSection,
+    /// `[trajectory]`.
+    pub trajectory: TrajectorySection,
+    /// `[initial]`.
+    #[serde(default)]
+    pub initial: InitialSection,
+    /// `[sensors]`.
+    #[serde(default)]
+    pub sensors: SensorSection,
+    /// `[metrics]`.
+    #[serde(default)]
+    pub metrics: MetricsSection,
+    /// `[reference]`: published figures, keyed by metric name, printed beside the results.
+    #[serde(default)]
+    pub reference: BTreeMap<String, f64>,
+}
+
+/// `[model]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// URDF file, relative to the scenario.
+    pub urdf: String,
+}
+
+/// How θ̇_d and θ̈_d are formed.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Derivatives {
+    /// Eq. (20).
+    ForwardDifference,
+    /// Exact.
+    Analytic,
+}
+
+/// `[controller]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// Control period T, s (Table 3: 0.01). Must be a whole number of physics steps.
+    pub period_s: f64,
+    /// M_d diagonal, N·m·s²/rad.
+    pub md: PerJoint,
+    /// C_d diagonal, N·m·s/rad.
+    pub cd: PerJoint,
+    /// K_d diagonal, N·m/rad.
+    pub kd: PerJoint,
+    /// `forward_difference` (Eq. 20) or `analytic`.
+    #[serde(default = "default_derivatives")]
+    pub derivatives: Derivatives,
+    /// Improvement: evaluate the law at the middle of the hold.
+    #[serde(default)]
+    pub hold_compensation: bool,
+    /// Improvement: extrapolate the delayed torque estimate.
+    #[serde(default)]
+    pub estimate_extrapolation: bool,
+    /// Relative error of the controller's model estimate (App. A: 5 % = 0.05); each parameter
+    /// is scaled by 1 + u·tolerance with u uniform in [−1, 1] from the scenario seed.
+    #[serde(default)]
+    pub estimate_tolerance: f64,
+}
+
+fn default_derivatives() -> Derivatives {
+    Derivatives::ForwardDifference
+}
+
+/// `[[cables]]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CableSection {
+    /// Name used in plots and metrics.
+    pub name: String,
+    /// URDF frame of the cuff (on the thigh or the shank).
+    pub attachment: String,
+    /// URDF frame of the world anchor.
+    pub anchor: String,
+    /// Pre-tension f_min, N.
+    pub f_min_n: f64,
+    /// Capacity f_max, N.
+    pub f_max_n: f64,
+    /// Δf_max per control step, N.
+    pub df_max_n: f64,
+}
+
+/// Who moves the leg besides the cables.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// The patient applies no torque.
+    Passive,
+    /// Appendix B: a fraction of the passive run's cable torques.
+    ActiveAssistive,
+}
+
+/// `[patient]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PatientSection {
+    /// `passive` or `active_assistive`.
+    pub mode: Mode,
+    /// τ*_min.
+    pub fraction_min: f64,
+    /// τ*_max.
+    pub fraction_max: f64,
+    /// τ̇_p max `[hip, knee]`, N·m/s.
+    pub rate_max_nm_per_s: [f64; 2],
+}
+
+impl Default for PatientSection {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Passive,
+            fraction_min: 0.2,
+            fraction_max: 0.6,
+            rate_max_nm_per_s: [800.0, 500.0],
+        }
+    }
+}
+
+/// `[resistive]`: Appendix A's natural resistive torques.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ResistiveSection {
+    /// Apply them (default true).
+    pub enabled: bool,
+    /// Scale of Table A-1's coefficients (default 1).
+    pub scale: f64,
+}
+
+impl Default for ResistiveSection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            scale: 1.0,
+        }
+    }
+}
+
+/// `[trajectory]`: θ_d = A (1 − cos(2π t / period)), Eq. (35).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrajectorySection {
+    /// A for the hip, deg (paper: −30, i.e. −π/6).
+    pub hip_amplitude_deg: f64,
+    /// A for the knee, deg (paper: 22.5, i.e. π/8).
+    pub knee_amplitude_deg: f64,
+    /// Period, s (paper: 2, i.e. ω = π).
+    pub period_s: f64,
+}
+
+/// `[initial]`, Eq. (36).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct InitialSection {
+    /// θ₁(0), deg.
+    pub hip_deg: f64,
+    /// θ₂(0), deg.
+    pub knee_deg: f64,
+    /// θ̇₁(0), deg/s.
+    pub hip_rate_deg_per_s: f64,
+    /// θ̇₂(0), deg/s.
+    pub knee_rate_deg_per_s: f64,
+    /// f(0) of every cable, N.
+    pub cable_force_n: f64,
+}
+
+impl Default for InitialSection {
+    fn default() -> Self {
+        Self {
+            hip_deg: 0.0,
+            knee_deg: 0.0,
+            hip_rate_deg_per_s: 0.0,
+            knee_rate_deg_per_s: 0.0,
+            cable_force_n: 0.1,
+        }
+    }
+}
+
+/// `[sensors]`: seeded Gaussian noise (standard deviations), 0 = ideal.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// Joint angle noise, rad.
+    pub angle_noise_rad: f64,
+    /// Joint rate noise, rad/s.
+    pub rate_noise_radps: f64,
+    /// Torque meter noise, N·m.
+    pub torque_noise_nm: f64,
+}
+
+/// `[metrics]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsSection {
+    /// Start of the steady-state window, s (default 2: one full cycle of the path).
+    pub steady_state_from_s: f64,
+}
+
+impl Default for MetricsSection {
+    fn default() -> Self {
+        Self {
+            steady_state_from_s: 2.0,
+        }
+    }
+}

@@ -1,0 +1,1067 @@
+//! The 2-DOF lower-limb cable robot of *A Novel Switching Control Scheme for Rehabilitation of
+//! the Lower Limbs* (thigh and shank in the sagittal plane, four cables, one active per segment).
+//!
+//! - [`dynamics`]: the paper's Lagrangian model, derived from its energies; the controller's
+//!   estimate and the plant-side torque meter use it.
+//! - [`controller`]: switching impedance control (section 4).
+//! - [`resistive`], [`patient`]: the body's torques (Appendices A and B).
+//! - [`Setup`]: model assembly from URDF and scenario, and the co-simulation loop on rapier.
+//!
+//! # The co-simulation loop
+//! Physics steps at `physics.dt_s` (1 ms by default); the controller runs every
+//! `controller.period_s` (T = 10 ms, Table 3) and its cable tensions are **held** until the next
+//! control instant (zero-order hold). Every physics step re-applies each tension along the
+//! *current* cuff → anchor line (tension only), the natural resistive torques of the current
+//! state, and the patient's torque (held per control step, like the controller), all as
+//! equal-and-opposite joint couples. Springs and damping are rapier's implicit joint springs and
+//! damping, from the URDF.
+//!
+//! # The active-assistive reference
+//! Appendix B needs the cable torques of a passive run. An active-assistive scenario first runs
+//! itself in passive mode (same model, controller and seed, nothing recorded) and records
+//! τ_d(k) = B f at every control step; then the patient of Appendix B follows that record.
+
+pub mod config;
+pub mod controller;
+pub mod dynamics;
+pub mod patient;
+pub mod resistive;
+
+use crate::error::{Error, Result};
+use crate::metrics::Metrics;
+use crate::model::{JointKind, PlanarModel};
+use crate::physics::{PhysicsSettings, World};
+use crate::robots::RunOutput;
+use crate::scenario::Scenario;
+use crate::trace::{rgb, GeometryKind, Layout, SeriesId, Trace, TrackId};
+use config::{CableLegFile, Derivatives, Mode};
+use controller::{
+    CableLimits, Command, Controller, ControllerSettings, DesiredDerivatives, Sensors, Trajectory,
+};
+use dynamics::{paper_to_plane, CableGeometry, LegModel, LegParams, Segment};
+use nalgebra::{Vector2, Vector4};
+use patient::{AssistivePatient, EffortModel};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use resistive::ResistiveParams;
+
+/// One cable: its frames in the model.
+#[derive(Clone, Debug)]
+pub struct CableRef {
+    /// Name from the scenario.
+    pub name: String,
+    /// Frame index of the cuff.
+    pub attachment: usize,
+    /// Frame index of the anchor.
+    pub anchor: usize,
+}
+
+/// A cable-leg scenario, loaded and checked: the model (immutable) and the run settings.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The scenario file as parsed.
+    pub file: CableLegFile,
+    /// The planar model from the URDF.
+    pub model: PlanarModel,
+    /// The true analytic model of the leg (from the URDF), used by the plant's torque meters.
+    pub truth: LegModel,
+    /// Joint indices of hip and knee in the model.
+    pub joint_index: [usize; 2],
+    /// Cables in scenario order (two on the thigh, then two on the shank).
+    pub cables: Vec<CableRef>,
+    /// Limits per cable.
+    pub limits: [CableLimits; 4],
+    /// Physics settings.
+    pub physics: PhysicsSettings,
+    /// Physics steps per control period.
+    pub steps_per_control: u64,
+    /// Physics steps in the run.
+    pub total_steps: u64,
+    /// Frame of the shank's distal end, for drawing, if the URDF has one.
+    pub ankle_frame: Option<usize>,
+}
+
+const TOL: f64 = 1e-9;
+
+impl Setup {
+    /// Loads the URDF and checks every setting.
+    pub fn new(scenario: &Scenario) -> Result<Self> {
+        let file: CableLegFile = scenario.parse()?;
+        scenario.check_physics(&file.physics)?;
+        let bad = |m: String| scenario.error(m);
+        let model = crate::model::urdf::load_file(&scenario.resolve(&file.model.urdf))?;
+        let physics = file.physics.settings();
+
+        // Control period: a whole number of physics steps.
+        let c = &file.controller;
+        if !(c.period_s.is_finite() && c.period_s > 0.0) {
+            return Err(bad(format!(
+                "controller.period_s must be a positive number of seconds, got {}",
+                c.period_s
+            )));
+        }
+        let ratio = c.period_s / physics.dt_s;
+        if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 {
+            return Err(bad(format!(
+                "controller.period_s = {} must be a whole multiple of physics.dt_s = {}",
+                c.period_s, physics.dt_s
+            )));
+        }
+        for (key, v) in [("md", c.md.get()), ("cd", c.cd.get()), ("kd", c.kd.get())] {
+            if v.iter().any(|x| !x.is_finite() || *x <= 0.0) {
+                return Err(bad(format!(
+                    "controller.{key} must be positive (a positive-definite diagonal), got {v:?}"
+                )));
+            }
+        }
+        if !(c.estimate_tolerance.is_finite() && (0.0..0.5).contains(&c.estimate_tolerance)) {
+            return Err(bad(format!(
+                "controller.estimate_tolerance must be a fraction in [0, 0.5), got {}",
+                c.estimate_tolerance
+            )));
+        }
+        let steps_per_control = ratio.round() as u64;
+        let total_steps = (scenario.meta.duration_s / physics.dt_s).round() as u64;
+
+        // Joints.
+        let joint = |name: &str| -> Result<usize> {
+            let j = model.joint_index(name).ok_or_else(|| Error::Urdf {
+                file: model.source.clone(),
+                message: format!("the cable leg needs a joint named '{name}'"),
+            })?;
+            match model.joints[j].kind {
+                JointKind::Revolute { planar_sign } if planar_sign < 0.0 => Ok(j),
+                _ => Err(Error::Urdf {
+                    file: model.source.clone(),
+                    message: format!(
+                        "joint '{name}' must be revolute about +y (axis 0 1 0), the paper's positive θ"
+                    ),
+                }),
+            }
+        };
+        let hip = joint("hip")?;
+        let knee = joint("knee")?;
+        let thigh = model.joints[hip].child;
+        let shank = model.joints[knee].child;
+        if model.joints[hip].parent != 0 || model.joints[knee].parent != thigh {
+            return Err(Error::Urdf {
+                file: model.source.clone(),
+                message: "expected the chain world -hip-> thigh -knee-> shank".into(),
+            });
+        }
+
+        // Cables.
+        if file.cables.len() != 4 {
+            return Err(bad(format!(
+                "expected 4 [[cables]] (two on the thigh, then two on the shank), got {}",
+                file.cables.len()
+            )));
+        }
+        let mut cables = Vec::new();
+        let mut limits = [CableLimits {
+            f_min_n: 0.0,
+            f_max_n: 0.0,
+            df_max_n: 0.0,
+        }; 4];
+        for (i, cs) in file.cables.iter().enumerate() {
+            let key = format!("cables[{i}] ('{}')", cs.name);
+            let frame = |what: &str, name: &str| -> Result<usize> {
+                model.frame_index(name).ok_or_else(|| {
+                    bad(format!(
+                        "{key}.{what} = \"{name}\" is not a frame (a massless link on a fixed joint) in {}",
+                        model.source
+                    ))
+                })
+            };
+            let attachment = frame("attachment", &cs.attachment)?;
+            let anchor = frame("anchor", &cs.anchor)?;
+            let want_body = if i < 2 { thigh } else { shank };
+            if model.frames[attachment].link != want_body {
+                return Err(bad(format!(
+                    "{key}.attachment = \"{}\" must be on link '{}' (cables 1-2 on the thigh, 3-4 on the shank)",
+                    cs.attachment, model.links[want_body].name
+                )));
+            }
+            if model.frames[anchor].link != 0 {
+                return Err(bad(format!(
+                    "{key}.anchor = \"{}\" must be fixed to the world link '{}'",
+                    cs.anchor, model.links[0].name
+                )));
+            }
+            let (lo, hi, d) = (cs.f_min_n, cs.f_max_n, cs.df_max_n);
+            if !(lo.is_finite() && hi.is_finite() && d.is_finite()) || lo < 0.0 || d <= 0.0 {
+                return Err(bad(format!(
+                    "{key}: f_min_n must be >= 0 and df_max_n > 0, got f_min_n = {lo}, df_max_n = {d}"
+                )));
+            }
+            if lo > hi {
+                return Err(bad(format!(
+                    "{key}: f_min_n = {lo} N is greater than f_max_n = {hi} N"
+                )));
+            }
+            limits[i] = CableLimits {
+                f_min_n: lo,
+                f_max_n: hi,
+                df_max_n: d,
+            };
+            cables.push(CableRef {
+                name: cs.name.clone(),
+                attachment,
+                anchor,
+            });
+        }
+        let init = &file.initial;
+        if let Some((i, l)) = limits
+            .iter()
+            .enumerate()
+            .find(|(_, l)| init.cable_force_n < l.f_min_n || init.cable_force_n > l.f_max_n)
+        {
+            return Err(bad(format!(
+                "initial.cable_force_n = {} N is outside [f_min_n, f_max_n] = [{}, {}] of cable '{}'",
+                init.cable_force_n, l.f_min_n, l.f_max_n, file.cables[i].name
+            )));
+        }
+        let p = &file.patient;
+        if !(0.0..=1.0).contains(&p.fraction_min)
+            || !(0.0..=1.0).contains(&p.fraction_max)
+            || p.fraction_min > p.fraction_max
+        {
+            return Err(bad(format!(
+                "patient.fraction_min <= patient.fraction_max must both lie in [0, 1], got {} and {}",
+                p.fraction_min, p.fraction_max
+            )));
+        }
+        if p.rate_max_nm_per_s
+            .iter()
+            .any(|r| !r.is_finite() || *r <= 0.0)
+        {
+            return Err(bad("patient.rate_max_nm_per_s must be positive".into()));
+        }
+        if !(file.trajectory.period_s.is_finite() && file.trajectory.period_s > 0.0) {
+            return Err(bad(format!(
+                "trajectory.period_s must be positive, got {}",
+                file.trajectory.period_s
+            )));
+        }
+        if !(file.resistive.scale.is_finite() && file.resistive.scale >= 0.0) {
+            return Err(bad("resistive.scale must be >= 0".into()));
+        }
+        let s = &file.sensors;
+        if [s.angle_noise_rad, s.rate_noise_radps, s.torque_noise_nm]
+            .iter()
+            .any(|x| !x.is_finite() || *x < 0.0)
+        {
+            return Err(bad("sensors.*: noise levels must be >= 0".into()));
+        }
+        let truth = leg_model(&model, hip, knee, &cables, file.physics.gravity_mps2)?;
+        let ankle_frame = model
+            .frame_index("ankle")
+            .filter(|&f| model.frames[f].link == shank);
+        Ok(Self {
+            file,
+            model,
+            truth,
+            joint_index: [hip, knee],
+            cables,
+            limits,
+            physics,
+            steps_per_control,
+            total_steps,
+            ankle_frame,
+        })
+    }
+
+    /// `[record] enabled`.
+    pub fn record_by_default(&self) -> bool {
+        self.file.record.enabled
+    }
+
+    fn rng(&self, stream: u64) -> ChaCha8Rng {
+        let mut r = ChaCha8Rng::seed_from_u64(self.file.scenario.seed);
+        r.set_stream(stream);
+        r
+    }
+
+    /// The controller's settings from the scenario.
+    pub fn controller_settings(&self) -> ControllerSettings {
+        let c = &self.file.controller;
+        ControllerSettings {
+            period_s: c.period_s,
+            md: c.md.get(),
+            cd: c.cd.get(),
+            kd: c.kd.get(),
+            derivatives: match c.derivatives {
+                Derivatives::ForwardDifference => DesiredDerivatives::ForwardDifference,
+                Derivatives::Analytic => DesiredDerivatives::Analytic,
+            },
+            hold_compensation: c.hold_compensation,
+            estimate_extrapolation: c.estimate_extrapolation,
+            limits: self.limits,
+        }
+    }
+
+    /// The desired path.
+    pub fn trajectory(&self) -> Trajectory {
+        let t = &self.file.trajectory;
+        Trajectory {
+            amplitude_rad: [
+                t.hip_amplitude_deg.to_radians(),
+                t.knee_amplitude_deg.to_radians(),
+            ],
+            omega_radps: 2.0 * std::f64::consts::PI / t.period_s,
+        }
+    }
+
+    /// The controller's model estimate: the truth with the configured tolerance.
+    pub fn estimate(&self) -> LegModel {
+        let tol = self.file.controller.estimate_tolerance;
+        if tol == 0.0 {
+            return self.truth.clone();
+        }
+        let mut rng = self.rng(3);
+        self.truth
+            .perturbed(|| tol * (2.0 * rng.random::<f64>() - 1.0))
+    }
+
+    /// Runs the scenario (and, in active-assistive mode, its passive reference first).
+    pub fn run(&self, keep_trace: bool) -> Result<RunOutput> {
+        let out = match self.file.patient.mode {
+            Mode::Passive => self.simulate(None, keep_trace)?,
+            Mode::ActiveAssistive => {
+                let reference = self.simulate(None, false)?.cable_torques;
+                self.simulate(Some(reference), keep_trace)?
+            }
+        };
+        Ok(RunOutput {
+            scenario: self.file.scenario.name.clone(),
+            robot: "cable_leg".into(),
+            sim_time_s: out.sim_time_s,
+            physics_steps: out.physics_steps,
+            metrics: out.metrics,
+            reference: self
+                .file
+                .reference
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
+            trace: out.trace,
+        })
+    }
+
+    /// One simulation. `reference`: the passive run's cable torques (active-assistive mode).
+    fn simulate(&self, reference: Option<Vec<[f64; 2]>>, keep_trace: bool) -> Result<SimOut> {
+        let mut world = World::new(&self.model, &self.physics)?;
+        let init = &self.file.initial;
+        let nj = self.model.ndofs();
+        let mut q0 = vec![0.0; nj];
+        let mut qd0 = vec![0.0; nj];
+        let [hip, knee] = self.joint_index;
+        q0[hip] = init.hip_deg.to_radians();
+        q0[knee] = init.knee_deg.to_radians();
+        qd0[hip] = init.hip_rate_deg_per_s.to_radians();
+        qd0[knee] = init.knee_rate_deg_per_s.to_radians();
+        world.set_state(&q0, &qd0)?;
+
+        let f0 = [init.cable_force_n; 4];
+        let settings = self.controller_settings();
+        let path = self.trajectory();
+        let mut controller = Controller::new(settings.clone(), self.estimate(), path, f0);
+        let resistive = self
+            .file
+            .resistive
+            .enabled
+            .then(|| ResistiveParams::paper().scaled(self.file.resistive.scale));
+        let mut patient = reference.map(|r| {
+            let p = &self.file.patient;
+            AssistivePatient::new(
+                EffortModel {
+                    fraction_min: p.fraction_min,
+                    fraction_max: p.fraction_max,
+                    rate_max_nm_per_s: p.rate_max_nm_per_s,
+                },
+                r,
+                self.rng(2),
+            )
+        });
+        let mut noise = Noise {
+            rng: self.rng(1),
+            angle: self.file.sensors.angle_noise_rad,
+            rate: self.file.sensors.rate_noise_radps,
+            torque: self.file.sensors.torque_noise_nm,
+        };
+        let mut rec = keep_trace.then(|| Recorder::new(self));
+        let mut acc = Accumulator::new(self);
+
+        let period = settings.period_s;
+        let dt = self.physics.dt_s;
+        let mut qbuf = vec![0.0; nj];
+        let mut qdbuf = vec![0.0; nj];
+        let read = |w: &World, qb: &mut [f64], qdb: &mut [f64]| -> ([f64; 2], [f64; 2]) {
+            w.joint_positions(qb);
+            w.joint_velocities(qdb);
+            ([qb[hip], qb[knee]], [qdb[hip], qdb[knee]])
+        };
+        let mut meter_prev: Option<[f64; 2]> = None;
+        let mut forces = f0;
+        let mut tau_p = [0.0; 2];
+        let mut previous_case = None;
+        let mut cable_torques = Vec::new();
+        for step in 0..self.total_steps {
+            let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
+            if !(q.iter().chain(qd.iter()).all(|x| x.is_finite())) {
+                return Err(Error::Simulation(format!(
+                    "non-finite joint state at t = {:.4} s",
+                    step as f64 * dt
+                )));
+            }
+            let tau_m = resistive
+                .as_ref()
+                .map(|r| r.torques(&q, &qd))
+                .unwrap_or([0.0; 2]);
+            if step % self.steps_per_control == 0 {
+                let k = (step / self.steps_per_control) as usize;
+                let t = k as f64 * period;
+                let sensors = Sensors {
+                    t_s: t,
+                    q: [
+                        q[0] + noise.draw(noise.angle),
+                        q[1] + noise.draw(noise.angle),
+                    ],
+                    qd: [
+                        qd[0] + noise.draw(noise.rate),
+                        qd[1] + noise.draw(noise.rate),
+                    ],
+                    torque_meter_prev: meter_prev,
+                };
+                let cmd = controller.update(&sensors);
+                let before = forces;
+                forces = cmd.forces_n;
+                tau_p = patient
+                    .as_mut()
+                    .map(|p| p.torque(k, period))
+                    .unwrap_or([0.0; 2]);
+                // Torque meters, Eq. (17), sampled now, delivered at the next control step.
+                let m = &self.truth;
+                let b = m.cable_jacobian(&q);
+                let q_cable = b * Vector4::from(forces);
+                let tau = Vector2::new(tau_m[0] + tau_p[0], tau_m[1] + tau_p[1]);
+                let net = -m.damping(&qd) - m.spring(&q) - m.gravity(&q) + q_cable + tau;
+                meter_prev = Some([
+                    net.x + noise.draw(noise.torque),
+                    net.y + noise.draw(noise.torque),
+                ]);
+                cable_torques.push([q_cable.x, q_cable.y]);
+                acc.control_step(t, &before, &cmd, &q_cable, &tau_p);
+                if previous_case != Some(cmd.allocation.case) {
+                    if let (Some(rec), Some(prev)) = (rec.as_mut(), previous_case) {
+                        rec.trace
+                            .event(t, step as i64, switch_text(prev, cmd.allocation.case, t));
+                    }
+                    previous_case = Some(cmd.allocation.case);
+                }
+                if let Some(rec) = rec.as_mut() {
+                    rec.sample(
+                        self,
+                        &world,
+                        Sample {
+                            t,
+                            step: step as i64,
+                            q,
+                            qd,
+                            path: &path,
+                            cmd: &cmd,
+                            cable_torque: [q_cable.x, q_cable.y],
+                            tau_p,
+                            tau_m,
+                        },
+                    );
+                }
+            }
+            world.clear_loads();
+            for (i, c) in self.cables.iter().enumerate() {
+                let a = world.frame_position(c.attachment);
+                let p = world.frame_position(c.anchor);
+                let (dx, dy) = (p[0] - a[0], p[1] - a[1]);
+                let len = (dx * dx + dy * dy).sqrt();
+                if len > 0.0 {
+                    let f = forces[i].max(0.0);
+                    world.apply_force_at_frame(c.attachment, [f * dx / len, f * dy / len]);
+                }
+            }
+            world.apply_joint_effort(hip, tau_m[0] + tau_p[0]);
+            world.apply_joint_effort(knee, tau_m[1] + tau_p[1]);
+            world.step();
+            let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
+            acc.physics_step((step + 1) as f64 * dt, &q, &qd, &path);
+        }
+        let metrics = acc.finish(self);
+        Ok(SimOut {
+            sim_time_s: self.total_steps as f64 * dt,
+            physics_steps: world.steps(),
+            metrics,
+            trace: rec.map(|r| r.trace).unwrap_or_default(),
+            cable_torques,
+        })
+    }
+}
+
+struct SimOut {
+    sim_time_s: f64,
+    physics_steps: u64,
+    metrics: Metrics,
+    trace: Trace,
+    cable_torques: Vec<[f64; 2]>,
+}
+
+fn switch_text(from: controller::Case, to: controller::Case, t: f64) -> String {
+    format!(
+        "t = {t:.2} s: case {} -> {} (active cables {} & {} -> {} & {})",
+        from.number(),
+        to.number(),
+        from.thigh + 1,
+        from.shank + 1,
+        to.thigh + 1,
+        to.shank + 1
+    )
+}
+
+/// Builds the paper's analytic model from the planar model, checking that it has the paper's
+/// shape (see [`dynamics`] for the axis mapping).
+fn leg_model(
+    model: &PlanarModel,
+    hip: usize,
+    knee: usize,
+    cables: &[CableRef],
+    gravity: f64,
+) -> Result<LegModel> {
+    let err = |m: String| Error::Urdf {
+        file: model.source.clone(),
+        message: m,
+    };
+    let hj = &model.joints[hip];
+    let kj = &model.joints[knee];
+    let (thigh, shank) = (&model.links[hj.child], &model.links[kj.child]);
+    let on_axis = |what: &str, p: [f64; 2]| -> Result<f64> {
+        if p[0].abs() > TOL || p[1] > 0.0 {
+            return Err(err(format!(
+                "{what} must lie on the segment axis, straight below its joint (x = 0, z <= 0), got x = {}, z = {}",
+                p[0], p[1]
+            )));
+        }
+        Ok(-p[1])
+    };
+    if hj.parent_from_joint.angle.abs() > TOL || kj.parent_from_joint.angle.abs() > TOL {
+        return Err(err(
+            "joints 'hip' and 'knee' must have no rpy rotation".into()
+        ));
+    }
+    let l1 = on_axis("joint 'knee' origin", kj.parent_from_joint.translation)?;
+    let c1 = on_axis(
+        &format!("link '{}' centre of mass", thigh.name),
+        thigh.com_in_link,
+    )?;
+    let c2 = on_axis(
+        &format!("link '{}' centre of mass", shank.name),
+        shank.com_in_link,
+    )?;
+    let spring = |j: &crate::model::Joint| j.spring.map(|s| s.stiffness).unwrap_or(0.0);
+    for j in [hj, kj] {
+        if j.spring.is_some_and(|s| s.reference.abs() > TOL) {
+            return Err(err(format!(
+                "joint '{}': the paper's springs rest at 0 (Eq. 4)",
+                j.name
+            )));
+        }
+    }
+    let params = LegParams {
+        mass_kg: [thigh.mass_kg, shank.mass_kg],
+        thigh_length_m: l1,
+        com_m: [c1, c2],
+        inertia_kgm2: [thigh.inertia_kgm2, shank.inertia_kgm2],
+        stiffness_nm_per_rad: [spring(hj), spring(kj)],
+        damping_nms_per_rad: [hj.damping, kj.damping],
+        gravity_mps2: gravity,
+    };
+    let hip_at = hj.parent_from_joint.translation;
+    let geometry = cables
+        .iter()
+        .map(|c| {
+            let a = &model.frames[c.attachment];
+            let [x, z] = a.point_in_link;
+            let anchor = model.frames[c.anchor].point_in_link;
+            CableGeometry {
+                segment: if a.link == hj.child {
+                    Segment::Thigh
+                } else {
+                    Segment::Shank
+                },
+                d_m: -z,
+                w_m: -x,
+                anchor_m: paper_to_plane([anchor[0] - hip_at[0], anchor[1] - hip_at[1]]),
+            }
+        })
+        .collect();
+    Ok(LegModel {
+        params,
+        cables: geometry,
+    })
+}
+
+struct Noise {
+    rng: ChaCha8Rng,
+    angle: f64,
+    rate: f64,
+    torque: f64,
+}
+
+impl Noise {
+    /// A zero-mean Gaussian draw (Box–Muller); no draw at all when `std` is 0, so that
+    /// noise-free runs do not depend on the generator.
+    fn draw(&mut self, std: f64) -> f64 {
+        if std == 0.0 {
+            return 0.0;
+        }
+        let u1: f64 = self.rng.random::<f64>().max(f64::MIN_POSITIVE);
+        let u2: f64 = self.rng.random();
+        std * (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    }
+}
+
+/// Metrics gathered while the run goes.
+struct Accumulator {
+    ss_from: f64,
+    max_ss: [f64; 3],
+    max_ss_rate: [f64; 3],
+    max_all: [f64; 3],
+    sum_sq: [f64; 3],
+    n_ss: u64,
+    violations: u64,
+    infeasible: u64,
+    switches: u64,
+    last_case: Option<controller::Case>,
+    peak: [f64; 4],
+    at_min: [u64; 4],
+    controls: u64,
+    patient_abs: f64,
+    cable_abs: f64,
+    limits: [CableLimits; 4],
+}
+
+impl Accumulator {
+    fn new(setup: &Setup) -> Self {
+        Self {
+            ss_from: setup.file.metrics.steady_state_from_s,
+            max_ss: [0.0; 3],
+            max_ss_rate: [0.0; 3],
+            max_all: [0.0; 3],
+            sum_sq: [0.0; 3],
+            n_ss: 0,
+            violations: 0,
+            infeasible: 0,
+            switches: 0,
+            last_case: None,
+            peak: [0.0; 4],
+            at_min: [0; 4],
+            controls: 0,
+            patient_abs: 0.0,
+            cable_abs: 0.0,
+            limits: setup.limits,
+        }
+    }
+
+    fn physics_step(&mut self, t: f64, q: &[f64; 2], qd: &[f64; 2], path: &Trajectory) {
+        let (d, dv) = (path.position(t), path.velocity(t));
+        let e = [d[0] - q[0], d[1] - q[1], d[0] + d[1] - q[0] - q[1]];
+        let ev = [dv[0] - qd[0], dv[1] - qd[1], dv[0] + dv[1] - qd[0] - qd[1]];
+        for i in 0..3 {
+            let a = e[i].to_degrees().abs();
+            self.max_all[i] = self.max_all[i].max(a);
+            if t >= self.ss_from - 1e-12 {
+                self.max_ss[i] = self.max_ss[i].max(a);
+                self.max_ss_rate[i] = self.max_ss_rate[i].max(ev[i].to_degrees().abs());
+                self.sum_sq[i] += a * a;
+            }
+        }
+        if t >= self.ss_from - 1e-12 {
+            self.n_ss += 1;
+        }
+    }
+
+    fn control_step(
+        &mut self,
+        _t: f64,
+        before: &[f64; 4],
+        cmd: &Command,
+        q_cable: &Vector2<f64>,
+        tau_p: &[f64; 2],
+    ) {
+        self.controls += 1;
+        let eps = 1e-9;
+        let mut bad = false;
+        for i in 0..4 {
+            let f = cmd.forces_n[i];
+            let l = &self.limits[i];
+            if f < l.f_min_n - eps
+                || f > l.f_max_n + eps
+                || (f - before[i]).abs() > l.df_max_n + eps
+            {
+                bad = true;
+            }
+            self.peak[i] = self.peak[i].max(f);
+            if (f - l.f_min_n).abs() <= eps {
+                self.at_min[i] += 1;
+            }
+        }
+        self.violations += u64::from(bad);
+        self.infeasible += u64::from(!cmd.allocation.acceptable);
+        if let Some(c) = self.last_case {
+            if c != cmd.allocation.case {
+                self.switches += 1;
+            }
+        }
+        self.last_case = Some(cmd.allocation.case);
+        self.patient_abs += tau_p[0].abs() + tau_p[1].abs();
+        self.cable_abs += q_cable.x.abs() + q_cable.y.abs();
+    }
+
+    fn finish(self, setup: &Setup) -> Metrics {
+        let mut m = Metrics::default();
+        let names = ["thigh", "knee", "shank_abs"];
+        for (i, n) in names.iter().enumerate() {
+            m.number(&format!("ss_max_abs_err_{n}_deg"), self.max_ss[i]);
+        }
+        let n = self.n_ss.max(1) as f64;
+        for (i, name) in names.iter().enumerate() {
+            m.number(&format!("rms_err_{name}_deg"), (self.sum_sq[i] / n).sqrt());
+        }
+        for (i, name) in names.iter().enumerate() {
+            m.number(&format!("max_abs_err_{name}_deg"), self.max_all[i]);
+        }
+        for (i, name) in names.iter().enumerate() {
+            m.number(
+                &format!("ss_max_abs_rate_err_{name}_deg_s"),
+                self.max_ss_rate[i],
+            );
+        }
+        m.number("cable_limit_violations", self.violations as f64);
+        m.number("infeasible_control_steps", self.infeasible as f64);
+        m.number("case_switches", self.switches as f64);
+        let names: Vec<String> = setup.cables.iter().map(|c| c.name.clone()).collect();
+        m.by_name(
+            "peak_force_n",
+            names.iter().cloned().zip(self.peak).collect(),
+        );
+        let controls = self.controls.max(1) as f64;
+        m.by_name(
+            "time_at_f_min_fraction",
+            names
+                .iter()
+                .cloned()
+                .zip(self.at_min.iter().map(|&c| c as f64 / controls))
+                .collect(),
+        );
+        let total = self.patient_abs + self.cable_abs;
+        m.number(
+            "patient_torque_share",
+            if total > 0.0 {
+                self.patient_abs / total
+            } else {
+                0.0
+            },
+        );
+        m.number("steady_state_from_s", self.ss_from);
+        m
+    }
+}
+
+struct Sample<'a> {
+    t: f64,
+    step: i64,
+    q: [f64; 2],
+    qd: [f64; 2],
+    path: &'a Trajectory,
+    cmd: &'a Command,
+    cable_torque: [f64; 2],
+    tau_p: [f64; 2],
+    tau_m: [f64; 2],
+}
+
+/// Declares and fills the cable leg's trace.
+struct Recorder {
+    trace: Trace,
+    angle: [[SeriesId; 2]; 3],
+    rate: [[SeriesId; 2]; 3],
+    err: [SeriesId; 3],
+    rate_err: [SeriesId; 3],
+    force: Vec<SeriesId>,
+    case: SeriesId,
+    torque: [[SeriesId; 2]; 4],
+    thigh: TrackId,
+    shank: TrackId,
+    joints: TrackId,
+    cuffs: TrackId,
+    cables: Vec<TrackId>,
+    f_max: f64,
+}
+
+const BLUE: u32 = rgb(31, 119, 180);
+const ORANGE: u32 = rgb(255, 127, 14);
+const GREEN: u32 = rgb(44, 160, 44);
+const RED: u32 = rgb(214, 39, 40);
+const PURPLE: u32 = rgb(148, 103, 189);
+const GREY: u32 = rgb(150, 150, 150);
+
+impl Recorder {
+    fn new(setup: &Setup) -> Self {
+        let mut t = Trace::default();
+        let segs = ["thigh", "knee", "shank_abs"];
+        let colors = [BLUE, ORANGE, GREEN];
+        let desired_colors = [rgb(120, 170, 220), rgb(255, 190, 130), rgb(140, 210, 140)];
+        let angle = std::array::from_fn(|i| {
+            [
+                t.add_series(
+                    &format!("plots/angle_deg/{}/actual", segs[i]),
+                    &format!("{}_deg", segs[i]),
+                    colors[i],
+                ),
+                t.add_series(
+                    &format!("plots/angle_deg/{}/desired", segs[i]),
+                    &format!("{}_desired_deg", segs[i]),
+                    desired_colors[i],
+                ),
+            ]
+        });
+        let rate = std::array::from_fn(|i| {
+            [
+                t.add_series(
+                    &format!("plots/rate_deg_s/{}/actual", segs[i]),
+                    &format!("{}_rate_deg_s", segs[i]),
+                    colors[i],
+                ),
+                t.add_series(
+                    &format!("plots/rate_deg_s/{}/desired", segs[i]),
+                    &format!("{}_desired_rate_deg_s", segs[i]),
+                    desired_colors[i],
+                ),
+            ]
+        });
+        let err = std::array::from_fn(|i| {
+            t.add_series(
+                &format!("plots/error_deg/{}", segs[i]),
+                &format!("{}_err_deg", segs[i]),
+                colors[i],
+            )
+        });
+        let rate_err = std::array::from_fn(|i| {
+            t.add_series(
+                &format!("plots/rate_error_deg_s/{}", segs[i]),
+                &format!("{}_rate_err_deg_s", segs[i]),
+                colors[i],
+            )
+        });
+        let cable_colors = [BLUE, ORANGE, GREEN, RED];
+        let force = setup
+            .cables
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                t.add_series(
+                    &format!("plots/force_n/{}", c.name),
+                    &format!("{}_force_n", c.name),
+                    cable_colors[i],
+                )
+            })
+            .collect();
+        let case = t.add_series("plots/case/active_case", "active_case", PURPLE);
+        let kinds = ["cables", "patient", "resistive", "estimate"];
+        let torque = std::array::from_fn(|k| {
+            [
+                t.add_series(
+                    &format!("plots/torque_nm/{}/hip", kinds[k]),
+                    &format!("{}_hip_nm", kinds[k]),
+                    [BLUE, GREEN, GREY, PURPLE][k],
+                ),
+                t.add_series(
+                    &format!("plots/torque_nm/{}/knee", kinds[k]),
+                    &format!("{}_knee_nm", kinds[k]),
+                    [ORANGE, RED, rgb(90, 90, 90), rgb(200, 150, 230)][k],
+                ),
+            ]
+        });
+        let thigh = t.add_track("leg/thigh", GeometryKind::Strip, 2, rgb(60, 60, 200), 0.025);
+        let shank = t.add_track("leg/shank", GeometryKind::Strip, 2, rgb(60, 140, 60), 0.022);
+        let joints = t.add_track("leg/joints", GeometryKind::Points, 2, rgb(20, 20, 20), 0.03);
+        let cuffs = t.add_track(
+            "leg/cuffs",
+            GeometryKind::Points,
+            setup.cables.len(),
+            rgb(230, 200, 40),
+            0.018,
+        );
+        let cables = setup
+            .cables
+            .iter()
+            .map(|c| {
+                t.add_track(
+                    &format!("leg/cables/{}", c.name),
+                    GeometryKind::Strip,
+                    2,
+                    GREY,
+                    0.005,
+                )
+            })
+            .collect();
+        t.statics.push(crate::trace::StaticPoints {
+            path: "leg/anchors".into(),
+            points: setup
+                .cables
+                .iter()
+                .map(|c| setup.model.frames[c.anchor].point_in_link)
+                .collect(),
+            labels: setup
+                .cables
+                .iter()
+                .map(|c| format!("{} anchor", c.name))
+                .collect(),
+            color: rgb(120, 60, 20),
+            radius_m: 0.04,
+        });
+        t.layout = Some(Layout::Horizontal(
+            vec![
+                Layout::Vertical(vec![
+                    Layout::Spatial2D {
+                        name: "Leg and cables".into(),
+                        origin: "/leg".into(),
+                    },
+                    Layout::TextLog {
+                        name: "Case switches".into(),
+                        origin: "/events".into(),
+                    },
+                ]),
+                Layout::Vertical(vec![
+                    Layout::TimeSeries {
+                        name: "Angles (deg)".into(),
+                        origin: "/plots/angle_deg".into(),
+                    },
+                    Layout::TimeSeries {
+                        name: "Tracking error (deg)".into(),
+                        origin: "/plots/error_deg".into(),
+                    },
+                    Layout::TimeSeries {
+                        name: "Cable forces (N)".into(),
+                        origin: "/plots/force_n".into(),
+                    },
+                ]),
+                Layout::Vertical(vec![
+                    Layout::TimeSeries {
+                        name: "Active case".into(),
+                        origin: "/plots/case".into(),
+                    },
+                    Layout::Tabs(vec![
+                        Layout::TimeSeries {
+                            name: "Joint torques (N·m)".into(),
+                            origin: "/plots/torque_nm".into(),
+                        },
+                        Layout::TimeSeries {
+                            name: "Rates (deg/s)".into(),
+                            origin: "/plots/rate_deg_s".into(),
+                        },
+                        Layout::TimeSeries {
+                            name: "Rate error (deg/s)".into(),
+                            origin: "/plots/rate_error_deg_s".into(),
+                        },
+                    ]),
+                ]),
+            ],
+            vec![0.36, 0.38, 0.26],
+        ));
+        let f_max = setup.limits.iter().map(|l| l.f_max_n).fold(0.0, f64::max);
+        Self {
+            trace: t,
+            angle,
+            rate,
+            err,
+            rate_err,
+            force,
+            case,
+            torque,
+            thigh,
+            shank,
+            joints,
+            cuffs,
+            cables,
+            f_max,
+        }
+    }
+
+    fn sample(&mut self, setup: &Setup, world: &World, s: Sample) {
+        let t = &mut self.trace;
+        t.begin_sample(s.t, s.step);
+        let d = s.path.position(s.t);
+        let dv = s.path.velocity(s.t);
+        let act = [s.q[0], s.q[1], s.q[0] + s.q[1]];
+        let des = [d[0], d[1], d[0] + d[1]];
+        let actv = [s.qd[0], s.qd[1], s.qd[0] + s.qd[1]];
+        let desv = [dv[0], dv[1], dv[0] + dv[1]];
+        for i in 0..3 {
+            t.push(self.angle[i][0], act[i].to_degrees());
+            t.push(self.angle[i][1], des[i].to_degrees());
+            t.push(self.rate[i][0], actv[i].to_degrees());
+            t.push(self.rate[i][1], desv[i].to_degrees());
+            t.push(self.err[i], (des[i] - act[i]).to_degrees());
+            t.push(self.rate_err[i], (desv[i] - actv[i]).to_degrees());
+        }
+        for (i, id) in self.force.iter().enumerate() {
+            t.push(*id, s.cmd.forces_n[i]);
+        }
+        t.push(self.case, f64::from(s.cmd.allocation.case.number()));
+        let torques = [s.cable_torque, s.tau_p, s.tau_m, s.cmd.tau_hat];
+        for (k, v) in torques.iter().enumerate() {
+            t.push(self.torque[k][0], v[0]);
+            t.push(self.torque[k][1], v[1]);
+        }
+        let [hip_j, knee_j] = setup.joint_index;
+        let hip = world.link_pose(setup.model.joints[hip_j].child).translation;
+        let knee = world
+            .link_pose(setup.model.joints[knee_j].child)
+            .translation;
+        let ankle = match setup.ankle_frame {
+            Some(f) => world.frame_position(f),
+            None => world.frame_position(setup.cables[3].attachment),
+        };
+        t.push_points(self.thigh, &[hip, knee]);
+        t.push_points(self.shank, &[knee, ankle]);
+        t.push_points(self.joints, &[hip, knee]);
+        let cuffs: Vec<[f64; 2]> = setup
+            .cables
+            .iter()
+            .map(|c| world.frame_position(c.attachment))
+            .collect();
+        t.push_points(self.cuffs, &cuffs);
+        for (i, c) in setup.cables.iter().enumerate() {
+            t.push_points(self.cables[i], &[cuffs[i], world.frame_position(c.anchor)]);
+            let (color, radius) =
+                tension_style(s.cmd.forces_n[i], setup.limits[i].f_min_n, self.f_max);
+            t.push_style(self.cables[i], color, radius);
+        }
+    }
+}
+
+/// Colour and width of a cable by its tension: grey and thin at pre-tension, through orange to
+/// red and thick at capacity.
+fn tension_style(f: f64, f_min: f64, f_max: f64) -> (u32, f32) {
+    let x = ((f - f_min) / (f_max - f_min).max(1e-9)).clamp(0.0, 1.0);
+    let lerp = |a: f64, b: f64, u: f64| (a + (b - a) * u).round() as u8;
+    let color = if x < 0.5 {
+        let u = x / 0.5;
+        rgb(
+            lerp(170.0, 255.0, u),
+            lerp(170.0, 140.0, u),
+            lerp(170.0, 0.0, u),
+        )
+    } else {
+        let u = (x - 0.5) / 0.5;
+        rgb(lerp(255.0, 200.0, u), lerp(140.0, 0.0, u), 0)
+    };
+    (color, (0.004 + 0.016 * x) as f32)
+}

@@ -1,0 +1,213 @@
+//! Scenario files (TOML): the shared sections, overrides, and strict parsing.
+//!
+//! A scenario names its robot in `[scenario] robot = "..."`; the robot module deserialises the
+//! whole file into its own struct with `deny_unknown_fields`, embedding the shared sections
+//! defined here. Units are in the key names (`dt_s`, `f_max_n`); angles are radians unless the
+//! key ends in `_deg`. Paths inside a scenario are relative to the scenario file.
+
+use crate::error::{Error, Result};
+use crate::physics::PhysicsSettings;
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// `[scenario]`: what the run is.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Meta {
+    /// Run name, used in reports and as the default output name.
+    pub name: String,
+    /// Robot module, e.g. `cable_leg`.
+    pub robot: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    /// Seed of every random draw in the run (noise, patient effort, estimate errors).
+    #[serde(default)]
+    pub seed: u64,
+    /// Simulated time, s.
+    pub duration_s: f64,
+}
+
+/// `[physics]`: the integrator.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct PhysicsSection {
+    /// Physics step, s (default 0.001).
+    pub dt_s: f64,
+    /// rapier solver iterations (default 4).
+    pub solver_iterations: usize,
+    /// Gravity along URDF −z, m/s² (default 9.81).
+    pub gravity_mps2: f64,
+}
+
+impl Default for PhysicsSection {
+    fn default() -> Self {
+        Self {
+            dt_s: 1e-3,
+            solver_iterations: 4,
+            gravity_mps2: 9.81,
+        }
+    }
+}
+
+impl PhysicsSection {
+    /// As engine settings.
+    pub fn settings(&self) -> PhysicsSettings {
+        PhysicsSettings {
+            dt_s: self.dt_s,
+            solver_iterations: self.solver_iterations,
+            gravity_mps2: [0.0, -self.gravity_mps2],
+        }
+    }
+}
+
+/// `[record]`: whether `run` writes a recording by default.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordSection {
+    /// Write the `.rrd` (default true).
+    pub enabled: bool,
+}
+
+impl Default for RecordSection {
+    fn default() -> Self {
+        Self { enabled: true }
+    }
+}
+
+#[derive(Deserialize)]
+struct Head {
+    scenario: Meta,
+}
+
+/// A loaded scenario file, not yet interpreted by its robot.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// The file (or a name for in-memory text).
+    pub source: String,
+    /// Folder that relative paths inside the file are resolved against.
+    pub dir: PathBuf,
+    /// The TOML text after overrides.
+    pub text: String,
+    /// `[scenario]`.
+    pub meta: Meta,
+}
+
+impl Scenario {
+    /// Reads a scenario file and applies `KEY=VALUE` overrides (dotted paths).
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let dir = path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| PathBuf::from("."));
+        Self::from_text(&text, &path.display().to_string(), &dir, overrides)
+    }
+
+    /// Parses scenario text; `source` names it in errors, `dir` anchors relative paths.
+    pub fn from_text(text: &str, source: &str, dir: &Path, overrides: &[String]) -> Result<Self> {
+        let err = |message: String| Error::Scenario {
+            file: source.to_string(),
+            message,
+        };
+        let mut text = text.to_string();
+        if !overrides.is_empty() {
+            let mut table: toml::Table = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+            for o in overrides {
+                apply_override(&mut table, o).map_err(|m| err(format!("--set {o}: {m}")))?;
+            }
+            text = toml::to_string(&table).map_err(|e| err(e.to_string()))?;
+        }
+        let head: Head = toml::from_str(&text).map_err(|e| err(e.to_string()))?;
+        let meta = head.scenario;
+        if !(meta.duration_s.is_finite() && meta.duration_s > 0.0) {
+            return Err(err(format!(
+                "scenario.duration_s must be a positive number of seconds, got {}",
+                meta.duration_s
+            )));
+        }
+        Ok(Self {
+            source: source.to_string(),
+            dir: dir.to_path_buf(),
+            text,
+            meta,
+        })
+    }
+
+    /// Deserialises the whole file into a robot's scenario struct, strictly.
+    pub fn parse<T: DeserializeOwned>(&self) -> Result<T> {
+        toml::from_str(&self.text).map_err(|e| self.error(e.to_string().trim_end().to_string()))
+    }
+
+    /// An error about this scenario.
+    pub fn error(&self, message: impl Into<String>) -> Error {
+        Error::Scenario {
+            file: self.source.clone(),
+            message: message.into(),
+        }
+    }
+
+    /// Resolves a path written in the scenario.
+    pub fn resolve(&self, path: &str) -> PathBuf {
+        let p = Path::new(path);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            self.dir.join(p)
+        }
+    }
+
+    /// Checks the shared physics section.
+    pub fn check_physics(&self, physics: &PhysicsSection) -> Result<()> {
+        if !(physics.dt_s.is_finite() && physics.dt_s > 0.0) {
+            return Err(self.error(format!(
+                "physics.dt_s must be a positive step in seconds, got {}",
+                physics.dt_s
+            )));
+        }
+        if physics.solver_iterations == 0 {
+            return Err(self.error("physics.solver_iterations must be at least 1"));
+        }
+        if !physics.gravity_mps2.is_finite() {
+            return Err(self.error("physics.gravity_mps2 must be finite"));
+        }
+        Ok(())
+    }
+}
+
+/// Sets `a.b.c = value` in a TOML table; `value` is read as TOML (a bare word as a string).
+pub fn apply_override(
+    table: &mut toml::Table,
+    assignment: &str,
+) -> std::result::Result<(), String> {
+    let (key, raw) = assignment
+        .split_once('=')
+        .ok_or_else(|| "expected KEY=VALUE".to_string())?;
+    let key = key.trim();
+    let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {raw}")) {
+        Ok(mut t) => t
+            .remove("v")
+            .unwrap_or(toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.trim().to_string()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(format!("'{key}' is not a dotted key path"));
+    }
+    let mut node = table;
+    for part in &parts[..parts.len() - 1] {
+        let entry = node
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        node = match entry {
+            toml::Value::Table(t) => t,
+            _ => return Err(format!("'{part}' in '{key}' is not a table")),
+        };
+    }
+    node.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}

@@ -1,0 +1,241 @@
+//! What a run leaves behind for its observers: sampled time series, geometry and events.
+//!
+//! A robot's run loop pushes one sample per control step into a [`Trace`]; the recorders
+//! (Rerun, CSV) read it afterwards, column by column. Nothing here knows about a robot.
+
+/// A scalar time series.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// Rerun entity path, e.g. `plots/angle_deg/thigh/actual`.
+    pub path: String,
+    /// CSV column name, with its unit, e.g. `thigh_deg`.
+    pub csv_name: String,
+    /// Line colour, RGBA.
+    pub color: u32,
+    /// Samples, one per trace sample.
+    pub values: Vec<f64>,
+}
+
+/// How a geometry track is drawn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GeometryKind {
+    /// One line strip through the sample's points.
+    Strip,
+    /// Separate points.
+    Points,
+}
+
+/// Geometry that moves: a fixed number of plane points per sample (m, URDF x–z plane).
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeometryTrack {
+    /// Rerun entity path.
+    pub path: String,
+    /// Strip or points.
+    pub kind: GeometryKind,
+    /// Points per sample.
+    pub points_per_sample: usize,
+    /// All samples' points, concatenated.
+    pub points: Vec<[f64; 2]>,
+    /// One colour per sample (RGBA), or empty for `default_color`.
+    pub colors: Vec<u32>,
+    /// One radius per sample (m), or empty for `default_radius_m`.
+    pub radii_m: Vec<f32>,
+    /// Colour when `colors` is empty.
+    pub default_color: u32,
+    /// Radius when `radii_m` is empty, m.
+    pub default_radius_m: f32,
+}
+
+/// Geometry that never moves (anchors, the floor), logged once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticPoints {
+    /// Rerun entity path.
+    pub path: String,
+    /// Points, m.
+    pub points: Vec<[f64; 2]>,
+    /// One label per point.
+    pub labels: Vec<String>,
+    /// Colour, RGBA.
+    pub color: u32,
+    /// Radius, m.
+    pub radius_m: f32,
+}
+
+/// A discrete event (a case switch, a warning).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// When, s.
+    pub time_s: f64,
+    /// Physics step.
+    pub step: i64,
+    /// What happened.
+    pub text: String,
+}
+
+/// A view layout, turned into a Rerun blueprint by the recorder.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Layout {
+    /// Side by side, with relative shares.
+    Horizontal(Vec<Layout>, Vec<f32>),
+    /// Stacked.
+    Vertical(Vec<Layout>),
+    /// Tabs.
+    Tabs(Vec<Layout>),
+    /// A 2D view of the entities under `origin`.
+    Spatial2D {
+        /// View title.
+        name: String,
+        /// Entity root.
+        origin: String,
+    },
+    /// A time-series view of the entities under `origin`.
+    TimeSeries {
+        /// View title.
+        name: String,
+        /// Entity root.
+        origin: String,
+    },
+    /// A text log view.
+    TextLog {
+        /// View title.
+        name: String,
+        /// Entity root.
+        origin: String,
+    },
+}
+
+/// Everything a run recorded.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trace {
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// Physics step of each sample.
+    pub step: Vec<i64>,
+    /// Scalar series.
+    pub series: Vec<Series>,
+    /// Moving geometry.
+    pub geometry: Vec<GeometryTrack>,
+    /// Static geometry.
+    pub statics: Vec<StaticPoints>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// The layout the recording should open with.
+    pub layout: Option<Layout>,
+}
+
+/// Index of a series in a trace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SeriesId(pub usize);
+
+/// Index of a geometry track in a trace.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TrackId(pub usize);
+
+impl Trace {
+    /// Declares a series and returns its id.
+    pub fn add_series(&mut self, path: &str, csv_name: &str, color: u32) -> SeriesId {
+        self.series.push(Series {
+            path: path.to_string(),
+            csv_name: csv_name.to_string(),
+            color,
+            values: Vec::new(),
+        });
+        SeriesId(self.series.len() - 1)
+    }
+
+    /// Declares a geometry track and returns its id.
+    pub fn add_track(
+        &mut self,
+        path: &str,
+        kind: GeometryKind,
+        points_per_sample: usize,
+        color: u32,
+        radius_m: f32,
+    ) -> TrackId {
+        self.geometry.push(GeometryTrack {
+            path: path.to_string(),
+            kind,
+            points_per_sample,
+            points: Vec::new(),
+            colors: Vec::new(),
+            radii_m: Vec::new(),
+            default_color: color,
+            default_radius_m: radius_m,
+        });
+        TrackId(self.geometry.len() - 1)
+    }
+
+    /// Starts a sample at time `t` (s) and physics step `step`.
+    pub fn begin_sample(&mut self, t: f64, step: i64) {
+        self.time_s.push(t);
+        self.step.push(step);
+    }
+
+    /// Sets a series' value for the current sample.
+    pub fn push(&mut self, id: SeriesId, value: f64) {
+        self.series[id.0].values.push(value);
+    }
+
+    /// Sets a track's points for the current sample.
+    pub fn push_points(&mut self, id: TrackId, points: &[[f64; 2]]) {
+        self.geometry[id.0].points.extend_from_slice(points);
+    }
+
+    /// Sets a track's colour and radius for the current sample.
+    pub fn push_style(&mut self, id: TrackId, color: u32, radius_m: f32) {
+        let g = &mut self.geometry[id.0];
+        g.colors.push(color);
+        g.radii_m.push(radius_m);
+    }
+
+    /// Adds an event.
+    pub fn event(&mut self, time_s: f64, step: i64, text: String) {
+        self.events.push(Event { time_s, step, text });
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.time_s.len()
+    }
+
+    /// Whether no sample was taken.
+    pub fn is_empty(&self) -> bool {
+        self.time_s.is_empty()
+    }
+
+    /// Checks that every series and track has one entry per sample.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.len();
+        for s in &self.series {
+            if s.values.len() != n {
+                return Err(format!(
+                    "series {} has {} of {n} samples",
+                    s.path,
+                    s.values.len()
+                ));
+            }
+        }
+        for g in &self.geometry {
+            if g.points.len() != n * g.points_per_sample {
+                return Err(format!(
+                    "track {} has {} points for {n} samples",
+                    g.path,
+                    g.points.len()
+                ));
+            }
+            if !g.colors.is_empty() && g.colors.len() != n {
+                return Err(format!(
+                    "track {} has {} colours for {n} samples",
+                    g.path,
+                    g.colors.len()
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Packs an RGB colour with full opacity.
+pub const fn rgb(r: u8, g: u8, b: u8) -> u32 {
+    ((r as u32) << 24) | ((g as u32) << 16) | ((b as u32) << 8) | 0xff
+}
