@@ -12,6 +12,8 @@ pub struct Series {
     pub csv_name: String,
     /// Line colour, RGBA.
     pub color: u32,
+    /// Short legend label.
+    pub label: String,
     /// Samples, one per trace sample.
     pub values: Vec<f64>,
 }
@@ -87,6 +89,8 @@ pub enum Layout {
         name: String,
         /// Entity root.
         origin: String,
+        /// Entity queries to show (e.g. `/leg/body/**`); empty for everything under `origin`.
+        contents: Vec<String>,
     },
     /// A time-series view of the entities under `origin`.
     TimeSeries {
@@ -132,11 +136,12 @@ pub struct SeriesId(pub usize);
 pub struct TrackId(pub usize);
 
 impl Trace {
-    /// Declares a series and returns its id.
-    pub fn add_series(&mut self, path: &str, csv_name: &str, color: u32) -> SeriesId {
+    /// Declares a series (entity path, CSV column, legend label, colour) and returns its id.
+    pub fn add_series(&mut self, path: &str, csv_name: &str, label: &str, color: u32) -> SeriesId {
         self.series.push(Series {
             path: path.to_string(),
             csv_name: csv_name.to_string(),
+            label: label.to_string(),
             color,
             values: Vec::new(),
         });

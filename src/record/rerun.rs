@@ -10,9 +10,10 @@
 use super::AtomicFile;
 use crate::error::{Error, Result};
 use crate::trace::{GeometryKind, Layout, Trace};
+use rerun::blueprint::components::PlayState;
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextLogView,
-    TimeSeriesView, Vertical,
+    TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::{
     Color, LineStrip2D, LineStrips2D, Points2D, Position2D, Radius, RecordingStream,
@@ -142,7 +143,13 @@ pub fn log_trace(
     }
     if prefix.is_empty() {
         if let Some(layout) = &trace.layout {
-            Blueprint::new(container(layout)).send(rec, BlueprintActivation::default())?;
+            Blueprint::new(container(layout))
+                .with_time_panel(
+                    TimePanel::new()
+                        .with_timeline("sim_time")
+                        .with_play_state(PlayState::Paused),
+                )
+                .send(rec, BlueprintActivation::default())?;
         }
     }
     Ok(())
@@ -161,9 +168,19 @@ pub fn container(layout: &Layout) -> ContainerLike {
         }
         Layout::Vertical(items) => Vertical::new(items.iter().map(container)).into(),
         Layout::Tabs(items) => Tabs::new(items.iter().map(container)).into(),
-        Layout::Spatial2D { name, origin } => Spatial2DView::new(name.clone())
-            .with_origin(origin.as_str())
-            .into(),
+        Layout::Spatial2D {
+            name,
+            origin,
+            contents,
+        } => {
+            let view = Spatial2DView::new(name.clone()).with_origin(origin.as_str());
+            if contents.is_empty() {
+                view.into()
+            } else {
+                view.with_contents(contents.iter().map(String::as_str))
+                    .into()
+            }
+        }
         Layout::TimeSeries { name, origin } => TimeSeriesView::new(name.clone())
             .with_origin(origin.as_str())
             .into(),

@@ -801,9 +801,12 @@ struct Recorder {
     joints: TrackId,
     cuffs: TrackId,
     cables: Vec<TrackId>,
+    pulls: Vec<TrackId>,
     f_max: f64,
 }
 
+/// Length of the cable stubs drawn in the close-up view, m.
+const PULL_STUB_M: f64 = 0.3;
 const BLUE: u32 = rgb(31, 119, 180);
 const ORANGE: u32 = rgb(255, 127, 14);
 const GREEN: u32 = rgb(44, 160, 44);
@@ -817,82 +820,79 @@ impl Recorder {
         let segs = ["thigh", "knee", "shank_abs"];
         let colors = [BLUE, ORANGE, GREEN];
         let desired_colors = [rgb(120, 170, 220), rgb(255, 190, 130), rgb(140, 210, 140)];
+        // One series: entity path plots/<group>/<name>[/<which>], CSV column with its unit.
+        let mut add = |group: &str, unit: &str, name: &str, which: &str, color: u32| {
+            let (path, csv, label) = if which.is_empty() {
+                (
+                    format!("plots/{group}/{name}"),
+                    format!("{name}_{unit}"),
+                    name.to_string(),
+                )
+            } else {
+                (
+                    format!("plots/{group}/{name}/{which}"),
+                    format!("{name}_{which}_{unit}"),
+                    format!("{name} {which}"),
+                )
+            };
+            t.add_series(&path, &csv, &label, color)
+        };
         let angle = std::array::from_fn(|i| {
             [
-                t.add_series(
-                    &format!("plots/angle_deg/{}/actual", segs[i]),
-                    &format!("{}_deg", segs[i]),
-                    colors[i],
-                ),
-                t.add_series(
-                    &format!("plots/angle_deg/{}/desired", segs[i]),
-                    &format!("{}_desired_deg", segs[i]),
-                    desired_colors[i],
-                ),
+                add("angle_deg", "deg", segs[i], "actual", colors[i]),
+                add("angle_deg", "deg", segs[i], "desired", desired_colors[i]),
             ]
         });
         let rate = std::array::from_fn(|i| {
             [
-                t.add_series(
-                    &format!("plots/rate_deg_s/{}/actual", segs[i]),
-                    &format!("{}_rate_deg_s", segs[i]),
-                    colors[i],
-                ),
-                t.add_series(
-                    &format!("plots/rate_deg_s/{}/desired", segs[i]),
-                    &format!("{}_desired_rate_deg_s", segs[i]),
-                    desired_colors[i],
-                ),
+                add("rate_deg_s", "deg_s", segs[i], "actual", colors[i]),
+                add("rate_deg_s", "deg_s", segs[i], "desired", desired_colors[i]),
             ]
         });
-        let err = std::array::from_fn(|i| {
-            t.add_series(
-                &format!("plots/error_deg/{}", segs[i]),
-                &format!("{}_err_deg", segs[i]),
-                colors[i],
-            )
-        });
+        let err = std::array::from_fn(|i| add("error_deg", "err_deg", segs[i], "", colors[i]));
         let rate_err = std::array::from_fn(|i| {
-            t.add_series(
-                &format!("plots/rate_error_deg_s/{}", segs[i]),
-                &format!("{}_rate_err_deg_s", segs[i]),
-                colors[i],
-            )
+            add("rate_error_deg_s", "rate_err_deg_s", segs[i], "", colors[i])
         });
         let cable_colors = [BLUE, ORANGE, GREEN, RED];
         let force = setup
             .cables
             .iter()
             .enumerate()
-            .map(|(i, c)| {
-                t.add_series(
-                    &format!("plots/force_n/{}", c.name),
-                    &format!("{}_force_n", c.name),
-                    cable_colors[i],
-                )
-            })
+            .map(|(i, c)| add("force_n", "force_n", &c.name, "", cable_colors[i]))
             .collect();
-        let case = t.add_series("plots/case/active_case", "active_case", PURPLE);
+        let case = add("case", "case", "active_case", "", PURPLE);
         let kinds = ["cables", "patient", "resistive", "estimate"];
+        let hip_colors = [BLUE, GREEN, GREY, PURPLE];
+        let knee_colors = [ORANGE, RED, rgb(90, 90, 90), rgb(200, 150, 230)];
         let torque = std::array::from_fn(|k| {
             [
-                t.add_series(
-                    &format!("plots/torque_nm/{}/hip", kinds[k]),
-                    &format!("{}_hip_nm", kinds[k]),
-                    [BLUE, GREEN, GREY, PURPLE][k],
-                ),
-                t.add_series(
-                    &format!("plots/torque_nm/{}/knee", kinds[k]),
-                    &format!("{}_knee_nm", kinds[k]),
-                    [ORANGE, RED, rgb(90, 90, 90), rgb(200, 150, 230)][k],
-                ),
+                add("torque_nm", "nm", kinds[k], "hip", hip_colors[k]),
+                add("torque_nm", "nm", kinds[k], "knee", knee_colors[k]),
             ]
         });
-        let thigh = t.add_track("leg/thigh", GeometryKind::Strip, 2, rgb(60, 60, 200), 0.025);
-        let shank = t.add_track("leg/shank", GeometryKind::Strip, 2, rgb(60, 140, 60), 0.022);
-        let joints = t.add_track("leg/joints", GeometryKind::Points, 2, rgb(20, 20, 20), 0.03);
+        let thigh = t.add_track(
+            "leg/body/thigh",
+            GeometryKind::Strip,
+            2,
+            rgb(60, 60, 200),
+            0.025,
+        );
+        let shank = t.add_track(
+            "leg/body/shank",
+            GeometryKind::Strip,
+            2,
+            rgb(60, 140, 60),
+            0.022,
+        );
+        let joints = t.add_track(
+            "leg/body/joints",
+            GeometryKind::Points,
+            2,
+            rgb(20, 20, 20),
+            0.03,
+        );
         let cuffs = t.add_track(
-            "leg/cuffs",
+            "leg/body/cuffs",
             GeometryKind::Points,
             setup.cables.len(),
             rgb(230, 200, 40),
@@ -904,6 +904,19 @@ impl Recorder {
             .map(|c| {
                 t.add_track(
                     &format!("leg/cables/{}", c.name),
+                    GeometryKind::Strip,
+                    2,
+                    GREY,
+                    0.005,
+                )
+            })
+            .collect();
+        let pulls = setup
+            .cables
+            .iter()
+            .map(|c| {
+                t.add_track(
+                    &format!("leg/pull/{}", c.name),
                     GeometryKind::Strip,
                     2,
                     GREY,
@@ -929,10 +942,22 @@ impl Recorder {
         t.layout = Some(Layout::Horizontal(
             vec![
                 Layout::Vertical(vec![
-                    Layout::Spatial2D {
-                        name: "Leg and cables".into(),
-                        origin: "/leg".into(),
-                    },
+                    Layout::Tabs(vec![
+                        Layout::Spatial2D {
+                            name: "Leg (cable pulls to scale 0.3 m)".into(),
+                            origin: "/leg".into(),
+                            contents: vec!["/leg/body/**".into(), "/leg/pull/**".into()],
+                        },
+                        Layout::Spatial2D {
+                            name: "Workspace (cables to anchors)".into(),
+                            origin: "/leg".into(),
+                            contents: vec![
+                                "/leg/body/**".into(),
+                                "/leg/cables/**".into(),
+                                "/leg/anchors".into(),
+                            ],
+                        },
+                    ]),
                     Layout::TextLog {
                         name: "Case switches".into(),
                         origin: "/events".into(),
@@ -990,6 +1015,7 @@ impl Recorder {
             joints,
             cuffs,
             cables,
+            pulls,
             f_max,
         }
     }
@@ -1043,6 +1069,16 @@ impl Recorder {
             let (color, radius) =
                 tension_style(s.cmd.forces_n[i], setup.limits[i].f_min_n, self.f_max);
             t.push_style(self.cables[i], color, radius);
+            // A stub of PULL_STUB_M along the cable from the cuff, for the close-up view.
+            let anchor = world.frame_position(c.anchor);
+            let (dx, dy) = (anchor[0] - cuffs[i][0], anchor[1] - cuffs[i][1]);
+            let len = (dx * dx + dy * dy).sqrt().max(1e-9);
+            let tip = [
+                cuffs[i][0] + PULL_STUB_M * dx / len,
+                cuffs[i][1] + PULL_STUB_M * dy / len,
+            ];
+            t.push_points(self.pulls[i], &[cuffs[i], tip]);
+            t.push_style(self.pulls[i], color, radius);
         }
     }
 }
