@@ -10,9 +10,11 @@
 //! - [`scenario`]: TOML scenario files, shared sections and `--set` overrides.
 //! - [`robots`]: one module per robot (model assembly, controller, patient, metrics).
 //! - [`trace`], [`metrics`], [`record`]: observers of a run and their file writers.
+//! - [`analytic`]: integrators for the papers' models, independent of rapier.
 //! - [`cli`]: the command line on top.
 #![warn(missing_docs)]
 
+pub mod analytic;
 pub mod cli;
 pub mod error;
 pub mod metrics;

@@ -9,10 +9,11 @@
 //!   URDF's mass, centre of mass and `iyy` as its additional mass properties (no colliders), and
 //!   `can_sleep(false)` (bodies without colliders would otherwise fall asleep and freeze).
 //! - Every moving joint is a multibody joint (reduced coordinates). Its damping is the URDF's
-//!   `<dynamics damping>` or zero: rapier's default of 0.1 per DOF is overwritten. Springs use
-//!   rapier's implicit multibody joint springs; limits use the joint's limit constraint.
-//! - Applied loads (cable tensions, joint efforts) are user forces, cleared by
-//!   [`World::clear_loads`] and re-applied every physics step.
+//!   `<dynamics damping>` or zero: rapier's default of 0.1 per DOF is overwritten. Damping and
+//!   joint springs are rapier's implicit per-DOF damping and springs (stable at any stiffness);
+//!   limits use the joint's limit constraint.
+//! - Applied loads (cable tensions, joint efforts) are user forces that act for **one** step:
+//!   [`World::step`] clears them afterwards, so callers re-apply what they mean every step.
 //!
 //! # Limitations
 //! - Tree topologies only for now; a closed loop needs a loop-closing impulse joint.
@@ -106,7 +107,14 @@ impl World {
                         link.inertia_kgm2,
                     ))
             };
-            bodies.push(physics.bodies.insert(builder.build()));
+            let handle = physics.bodies.insert(builder.build());
+            // Fold the additional mass properties in now rather than at the first step, so the
+            // engine's inertia can be read (and checked) before the run starts.
+            let colliders = &physics.colliders;
+            if let Some(rb) = physics.bodies.get_mut(handle) {
+                rb.recompute_mass_properties_from_colliders(colliders);
+            }
+            bodies.push(handle);
         }
 
         let mut joints = Vec::with_capacity(model.joints.len());
@@ -191,14 +199,9 @@ impl World {
                 .ok_or_else(|| Error::Simulation("multibody link vanished".into()))?;
             slot.link_id = link_id;
             mb.damping_mut()[dof] = joint.damping;
-            if let Some(spring) = joint.spring {
-                if let Some(link) = mb.link_mut(link_id) {
-                    link.joint.set_spring(
-                        slot.axis,
-                        spring.stiffness,
-                        slot.sign * spring.reference,
-                    );
-                }
+            if let (Some(spring), Some(link)) = (joint.spring, mb.link_mut(link_id)) {
+                link.joint
+                    .set_spring(slot.axis, spring.stiffness, slot.sign * spring.reference);
             }
         }
         world.set_state(&vec![0.0; model.ndofs()], &vec![0.0; model.ndofs()])?;
@@ -208,6 +211,28 @@ impl World {
     /// Number of physics steps taken.
     pub fn steps(&self) -> u64 {
         self.steps
+    }
+
+    /// The engine's mass properties of a body: (mass kg, COM in the link frame m, inertia about
+    /// the COM kg·m²), as rapier holds them.
+    pub fn body_mass_properties(&self, link: usize) -> (f64, [f64; 2], f64) {
+        let rb = &self.physics.bodies[self.bodies[link]];
+        let mp = rb.mass_properties().local_mprops;
+        (
+            mp.mass(),
+            [mp.local_com.x, mp.local_com.y],
+            mp.principal_inertia(),
+        )
+    }
+
+    /// The damping rapier applies to a joint's DOF, N·m·s/rad or N·s/m.
+    pub fn joint_damping(&self, joint: usize) -> f64 {
+        let slot = &self.joints[joint];
+        self.physics
+            .multibody_joints
+            .get(slot.handle)
+            .and_then(|(mb, link_id)| mb.link(link_id).map(|l| mb.damping()[l.assembly_id()]))
+            .unwrap_or(f64::NAN)
     }
 
     /// Physics step, s.
@@ -349,9 +374,10 @@ impl World {
         }
     }
 
-    /// Advances one physics step with the loads applied so far.
+    /// Advances one physics step with the loads applied since the last step, then clears them.
     pub fn step(&mut self) {
         self.physics.step();
+        self.clear_loads();
         self.steps += 1;
     }
 

@@ -189,3 +189,57 @@ pub fn container(layout: &Layout) -> ContainerLike {
             .into(),
     }
 }
+
+/// What an `.rrd` file holds, read back with Rerun's own decoder.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RrdSummary {
+    /// Entity paths of the recording (not the blueprint), with the number of rows in each.
+    pub entities: std::collections::BTreeMap<String, u64>,
+    /// Timelines used by the recording's chunks.
+    pub timelines: std::collections::BTreeSet<String>,
+    /// Whether a blueprint is stored in the file.
+    pub has_blueprint: bool,
+}
+
+/// Decodes `path` and summarises it.
+pub fn read_rrd(path: &Path) -> Result<RrdSummary> {
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::{LogMsg, StoreKind};
+    let err = |m: String| Error::Write {
+        path: path.to_path_buf(),
+        message: format!("cannot decode recording: {m}"),
+    };
+    let file = std::fs::File::open(path).map_err(|source| Error::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut summary = RrdSummary::default();
+    let messages =
+        DecoderApp::decode_eager(std::io::BufReader::new(file)).map_err(|e| err(e.to_string()))?;
+    for msg in messages {
+        match msg.map_err(|e| err(e.to_string()))? {
+            LogMsg::ArrowMsg(store, arrow) => {
+                if store.kind() == StoreKind::Blueprint {
+                    summary.has_blueprint = true;
+                    continue;
+                }
+                let chunk =
+                    rerun::log::Chunk::from_arrow_msg(&arrow).map_err(|e| err(e.to_string()))?;
+                *summary
+                    .entities
+                    .entry(chunk.entity_path().to_string())
+                    .or_default() += chunk.num_rows() as u64;
+                for t in chunk.timelines().keys() {
+                    summary.timelines.insert(t.to_string());
+                }
+            }
+            LogMsg::SetStoreInfo(info) => {
+                if info.info.store_id.kind() == StoreKind::Blueprint {
+                    summary.has_blueprint = true;
+                }
+            }
+            LogMsg::BlueprintActivationCommand(_) => summary.has_blueprint = true,
+        }
+    }
+    Ok(summary)
+}

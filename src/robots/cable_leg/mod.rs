@@ -253,7 +253,8 @@ impl Setup {
         {
             return Err(bad("sensors.*: noise levels must be >= 0".into()));
         }
-        let truth = leg_model(&model, hip, knee, &cables, file.physics.gravity_mps2)?;
+        let frames: Vec<(usize, usize)> = cables.iter().map(|c| (c.attachment, c.anchor)).collect();
+        let truth = analytic_model(&model, &frames, file.physics.gravity_mps2)?;
         let ankle_frame = model
             .frame_index("ankle")
             .filter(|&f| model.frames[f].link == shank);
@@ -477,7 +478,6 @@ impl Setup {
                     );
                 }
             }
-            world.clear_loads();
             for (i, c) in self.cables.iter().enumerate() {
                 let a = world.frame_position(c.attachment);
                 let p = world.frame_position(c.anchor);
@@ -525,19 +525,24 @@ fn switch_text(from: controller::Case, to: controller::Case, t: f64) -> String {
     )
 }
 
-/// Builds the paper's analytic model from the planar model, checking that it has the paper's
-/// shape (see [`dynamics`] for the axis mapping).
-fn leg_model(
+/// Builds the paper's analytic model from a planar model with joints `hip` and `knee` and the
+/// given cables as `(cuff frame, anchor frame)` indices, checking that the model has the paper's
+/// shape (see [`dynamics`] for the axis mapping). `gravity` in m/s².
+pub fn analytic_model(
     model: &PlanarModel,
-    hip: usize,
-    knee: usize,
-    cables: &[CableRef],
+    cables: &[(usize, usize)],
     gravity: f64,
 ) -> Result<LegModel> {
     let err = |m: String| Error::Urdf {
         file: model.source.clone(),
         message: m,
     };
+    let find = |name: &str| {
+        model
+            .joint_index(name)
+            .ok_or_else(|| err(format!("the cable leg needs a joint named '{name}'")))
+    };
+    let (hip, knee) = (find("hip")?, find("knee")?);
     let hj = &model.joints[hip];
     let kj = &model.joints[knee];
     let (thigh, shank) = (&model.links[hj.child], &model.links[kj.child]);
@@ -585,10 +590,10 @@ fn leg_model(
     let hip_at = hj.parent_from_joint.translation;
     let geometry = cables
         .iter()
-        .map(|c| {
-            let a = &model.frames[c.attachment];
+        .map(|&(attachment, anchor)| {
+            let a = &model.frames[attachment];
             let [x, z] = a.point_in_link;
-            let anchor = model.frames[c.anchor].point_in_link;
+            let anchor = model.frames[anchor].point_in_link;
             CableGeometry {
                 segment: if a.link == hj.child {
                     Segment::Thigh

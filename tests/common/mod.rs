@@ -1,0 +1,40 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+/// A file of the repository.
+pub fn repo(path: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(path)
+}
+
+/// The cable-leg URDF text.
+pub fn leg_urdf() -> String {
+    std::fs::read_to_string(repo("urdf/cable_leg.urdf")).expect("urdf/cable_leg.urdf")
+}
+
+/// The cable-leg URDF with joint damping set to `damping` everywhere.
+pub fn leg_urdf_with_damping(damping: f64) -> String {
+    leg_urdf().replace("damping=\"0.2\"", &format!("damping=\"{damping}\""))
+}
+
+/// The cable-leg URDF as a free double pendulum: no damping, no limits (revolute becomes
+/// continuous), springs kept.
+pub fn leg_urdf_free() -> String {
+    leg_urdf_with_damping(0.0)
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("<limit"))
+        .map(|l| l.replace("type=\"revolute\"", "type=\"continuous\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The free double pendulum without its springs either: gravity only.
+pub fn leg_urdf_gravity_only() -> String {
+    leg_urdf_free()
+        .lines()
+        .filter(|l| !l.contains("rehabsim:spring "))
+        .map(|l| l.replace("type=\"revolute\"", "type=\"continuous\""))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
