@@ -1,0 +1,133 @@
+//! Property tests of the cable-force allocation (section 4, Eqs. 27-31): whatever the leg's pose,
+//! the requested torques and the previous tensions, every tension stays within [f_min, f_max]
+//! and within Δf_max of the previous one, exactly one cable per segment is active (the others at
+//! f_min), and when nothing clamps, the chosen case reproduces the requested torques.
+
+mod common;
+
+use nalgebra::{Vector2, Vector4};
+use proptest::prelude::*;
+use rehabsim::model::urdf::load_str;
+use rehabsim::robots::cable_leg::analytic_model;
+use rehabsim::robots::cable_leg::controller::{allocate, CableLimits, Case};
+use rehabsim::robots::cable_leg::dynamics::LegModel;
+use std::sync::OnceLock;
+
+fn leg() -> &'static LegModel {
+    static LEG: OnceLock<LegModel> = OnceLock::new();
+    LEG.get_or_init(|| {
+        let model = load_str(&common::leg_urdf(), "cable_leg.urdf").unwrap();
+        let frames: Vec<(usize, usize)> = (1..=4)
+            .map(|i| {
+                (
+                    model.frame_index(&format!("cuff_{i}")).unwrap(),
+                    model.frame_index(&format!("anchor_{i}")).unwrap(),
+                )
+            })
+            .collect();
+        analytic_model(&model, &frames, 9.81).unwrap()
+    })
+}
+
+const LIMITS: [CableLimits; 4] = [CableLimits {
+    f_min_n: 0.1,
+    f_max_n: 100.0,
+    df_max_n: 2.0,
+}; 4];
+
+/// A previous state the controller can be in: a case, its active cables anywhere in range, the
+/// others at f_min.
+fn previous() -> impl Strategy<Value = (Option<Case>, [f64; 4])> {
+    (prop::option::of(0usize..4), prop::array::uniform4(0.1f64..100.0)).prop_map(|(c, f)| {
+        match c {
+            None => (None, [0.1; 4]),
+            Some(i) => {
+                let case = Case::ALL[i];
+                let mut f = f;
+                for (j, x) in f.iter_mut().enumerate() {
+                    if !case.is_active(j) {
+                        *x = 0.1;
+                    }
+                }
+                (Some(case), f)
+            }
+        }
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    #[test]
+    fn tensions_respect_every_limit_and_one_cable_per_segment_is_active(
+        q in prop::array::uniform2(-1.4f64..0.3),
+        knee in 0.0f64..2.0,
+        requested in prop::array::uniform2(-150.0f64..150.0),
+        (prev_case, prev) in previous(),
+    ) {
+        let q = [q[0], knee];
+        let b = leg().cable_jacobian(&q);
+        let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
+        for i in 0..4 {
+            let f = a.forces_n[i];
+            prop_assert!((0.1..=100.0).contains(&f), "cable {i}: {f}");
+            prop_assert!((f - prev[i]).abs() <= 2.0 + 1e-9, "cable {i}: {} -> {f}", prev[i]);
+            if !a.case.is_active(i) {
+                prop_assert_eq!(f, 0.1);
+            }
+        }
+        prop_assert!(a.case.thigh < 2 && (2..4).contains(&a.case.shank));
+    }
+
+    #[test]
+    fn an_unclamped_allocation_reproduces_the_requested_torques(
+        q in prop::array::uniform2(-1.4f64..0.3),
+        knee in 0.0f64..2.0,
+        requested in prop::array::uniform2(-150.0f64..150.0),
+        (prev_case, prev) in previous(),
+    ) {
+        let q = [q[0], knee];
+        let b = leg().cable_jacobian(&q);
+        let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
+        let active = [a.case.thigh, a.case.shank];
+        let unclamped = active.iter().zip(a.unclamped_n).all(|(&i, f)| {
+            f >= 0.1 && f <= 100.0 && (f - prev[i]).abs() <= 2.0
+        });
+        if a.acceptable && unclamped {
+            let produced = b * Vector4::from(a.forces_n);
+            prop_assert!((produced - Vector2::from(requested)).norm() < 1e-8,
+                "requested {requested:?}, produced {produced:?}");
+        }
+    }
+
+    #[test]
+    fn the_previous_case_is_kept_when_it_is_acceptable(
+        q in prop::array::uniform2(-1.4f64..0.3),
+        knee in 0.0f64..2.0,
+        requested in prop::array::uniform2(-150.0f64..150.0),
+        (prev_case, prev) in previous(),
+    ) {
+        let q = [q[0], knee];
+        let b = leg().cable_jacobian(&q);
+        let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
+        if let Some(p) = prev_case {
+            let f = rehabsim::robots::cable_leg::controller::active_forces(
+                p, &Vector2::from(requested), &b, &LIMITS);
+            if let Some([x, y]) = f {
+                if x > 0.0 && y > 0.0 {
+                    prop_assert_eq!(a.case, p);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn each_case_drives_the_leg_the_way_its_cables_pull() {
+    // Hanging leg: cable 2 (front of thigh, anchor up-front) flexes the hip (theta_1 < 0),
+    // cable 1 (behind) extends it; cable 3 (behind shank) flexes the knee (theta_2 > 0).
+    let b = leg().cable_jacobian(&[0.0, 0.0]);
+    assert!(b[(0, 1)] < 0.0 && b[(0, 0)] > 0.0, "{b}");
+    assert!(b[(1, 2)] > 0.0 && b[(1, 3)] < 0.0, "{b}");
+    assert_eq!((b[(1, 0)], b[(1, 1)]), (0.0, 0.0), "thigh cables cannot move the knee");
+}

@@ -1,0 +1,144 @@
+//! The bundled cable-leg scenarios end to end: the paper's settings keep every cable limit and
+//! leave cable 1 slack at f_min as in Figs. 8 and 12; the improved controller meets all three of
+//! the paper's steady-state figures in both modes; runs are bit-identical for the same seed; the
+//! recording is a valid `.rrd` holding the leg, the cables and every signal.
+
+mod common;
+
+use rehabsim::robots::{simulate, RunOutput};
+use rehabsim::scenario::Scenario;
+
+fn run(name: &str, overrides: &[&str], trace: bool) -> RunOutput {
+    let path = common::repo(&format!("scenarios/{name}.toml"));
+    let overrides: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let scenario = Scenario::load(&path, &overrides).expect("scenario loads");
+    simulate(&scenario, trace).expect("runs")
+}
+
+fn ss(o: &RunOutput) -> [f64; 3] {
+    ["thigh", "knee", "shank_abs"].map(|n| {
+        o.metrics
+            .get(&format!("ss_max_abs_err_{n}_deg"))
+            .expect("metric")
+    })
+}
+
+#[test]
+fn paper_settings_keep_the_cable_limits_and_cable_1_slack() {
+    for name in ["cable_leg_passive", "cable_leg_active_assistive"] {
+        let o = run(name, &[], false);
+        assert_eq!(o.metrics.get("cable_limit_violations"), Some(0.0), "{name}");
+        assert_eq!(
+            o.metrics.get_named("time_at_f_min_fraction", "cable1"),
+            Some(1.0),
+            "{name}: cable 1 should never leave f_min"
+        );
+        assert_eq!(o.metrics.get_named("peak_force_n", "cable1"), Some(0.1));
+        // Cable 2 lifts the thigh: it carries the load (Fig. 8a).
+        assert!(o.metrics.get_named("peak_force_n", "cable2").unwrap() > 30.0);
+        // Tracking is in the paper's range (the figures themselves are in the notes).
+        let e = ss(&o);
+        assert!(e.iter().all(|x| *x < 2.0), "{name}: {e:?}");
+        assert_eq!(o.physics_steps, 20_000);
+    }
+}
+
+#[test]
+fn improved_controller_meets_the_papers_passive_figures() {
+    let o = run("cable_leg_passive_improved", &[], false);
+    let e = ss(&o);
+    assert!(e[0] <= 0.3 && e[1] <= 1.05 && e[2] <= 0.7, "{e:?}");
+    assert_eq!(o.metrics.get("cable_limit_violations"), Some(0.0));
+    assert_eq!(o.metrics.get_named("time_at_f_min_fraction", "cable1"), Some(1.0));
+}
+
+#[test]
+fn improved_controller_meets_the_papers_active_assistive_figures() {
+    let o = run("cable_leg_active_assistive_improved", &[], false);
+    let e = ss(&o);
+    assert!(e[0] <= 0.27 && e[1] <= 0.45 && e[2] <= 0.15, "{e:?}");
+    assert_eq!(o.metrics.get("cable_limit_violations"), Some(0.0));
+    // The patient does a real share of the work, inside App. B's 20-60 % band of the passive
+    // cable torques.
+    let share = o.metrics.get("patient_torque_share").unwrap();
+    assert!((0.15..0.6).contains(&share), "patient share {share}");
+}
+
+#[test]
+fn the_passive_mode_has_no_patient_torque() {
+    let o = run("cable_leg_passive", &["scenario.duration_s=4"], false);
+    assert_eq!(o.metrics.get("patient_torque_share"), Some(0.0));
+}
+
+#[test]
+fn same_scenario_and_seed_give_bit_identical_results() {
+    let set = [
+        "scenario.duration_s=3",
+        "sensors.angle_noise_rad=0.001",
+        "sensors.torque_noise_nm=0.05",
+        "controller.estimate_tolerance=0.05",
+    ];
+    let a = run("cable_leg_active_assistive", &set, true);
+    let b = run("cable_leg_active_assistive", &set, true);
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.trace, b.trace);
+    // And the seed matters: another seed draws other noise.
+    let mut other = set.to_vec();
+    other.push("scenario.seed=99");
+    let c = run("cable_leg_active_assistive", &other, false);
+    assert_ne!(a.metrics, c.metrics);
+}
+
+#[test]
+fn the_recording_holds_the_leg_the_cables_and_every_signal() {
+    let dir = tempfile::tempdir().unwrap();
+    let rrd = dir.path().join("leg.rrd");
+    let path = common::repo("scenarios/cable_leg_passive.toml");
+    let scenario = Scenario::load(&path, &["scenario.duration_s=2".into()]).unwrap();
+    let timed = rehabsim::cli::run_and_record(&scenario, Some(&rrd), false).unwrap();
+    assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
+    assert!(!dir.path().join("leg.rrd.partial").exists());
+    let summary = rehabsim::record::rerun::read_rrd(&rrd).unwrap();
+    let samples = timed.output.trace.len() as u64;
+    assert_eq!(samples, 200, "one sample per control step");
+    for path in [
+        "leg/body/thigh",
+        "leg/body/shank",
+        "leg/body/joints",
+        "leg/anchors",
+        "leg/cables/cable1",
+        "leg/cables/cable4",
+        "plots/angle_deg/thigh/actual",
+        "plots/angle_deg/knee/desired",
+        "plots/angle_deg/shank_abs/actual",
+        "plots/rate_deg_s/knee/actual",
+        "plots/error_deg/thigh",
+        "plots/rate_error_deg_s/shank_abs",
+        "plots/force_n/cable1",
+        "plots/force_n/cable3",
+        "plots/case/active_case",
+        "plots/torque_nm/patient/hip",
+        "plots/torque_nm/resistive/knee",
+        "events",
+    ] {
+        let rows = summary.entities.get(&format!("/{path}")).copied().unwrap_or(0);
+        assert!(rows > 0, "entity {path} missing; have {:?}", summary.entities.keys());
+        if path.starts_with("plots/") {
+            // One row per sample, plus the static style row.
+            assert_eq!(rows, samples + 1, "{path}: one row per sample");
+        }
+    }
+    assert!(summary.timelines.contains("sim_time") && summary.timelines.contains("step"));
+    assert!(summary.has_blueprint);
+}
+
+#[test]
+fn csv_has_a_header_and_a_row_per_sample() {
+    let o = run("cable_leg_passive", &["scenario.duration_s=1"], true);
+    let csv = rehabsim::record::csv::to_csv(&o.trace);
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..2], &["t_s", "step"]);
+    assert!(header.contains(&"thigh_actual_deg") && header.contains(&"cable2_force_n"));
+    assert_eq!(lines.count(), 100);
+}
