@@ -75,13 +75,17 @@ pub struct Timed {
 /// Runs a prepared scenario and writes its recording; times both.
 pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool) -> Result<Timed> {
     let prepared = robots::prepare(scenario)?;
-    if let Some(p) = rrd {
-        AtomicFile::new(p)?;
-    }
+    let app = format!("rehabsim/{}", scenario.meta.name);
+    let mut writer = rrd
+        .map(|p| record::rerun::RrdWriter::create(p, &app))
+        .transpose()?;
     let start = Instant::now();
-    let output = prepared.simulate(keep_trace || rrd.is_some())?;
-    if let Some(p) = rrd {
-        record::rerun::write_rrd(&output.trace, &format!("rehabsim/{}", output.scenario), p)?;
+    let sink = writer
+        .as_mut()
+        .map(|w| w as &mut dyn crate::trace::TraceSink);
+    let output = prepared.simulate_into(keep_trace || rrd.is_some(), sink)?;
+    if let Some(w) = writer {
+        w.finish(&output.trace)?;
     }
     Ok(Timed {
         output,

@@ -18,6 +18,18 @@ pub struct Series {
     pub values: Vec<f64>,
 }
 
+impl Series {
+    fn clone_empty(&self) -> Series {
+        Series {
+            path: self.path.clone(),
+            csv_name: self.csv_name.clone(),
+            color: self.color,
+            label: self.label.clone(),
+            values: Vec::new(),
+        }
+    }
+}
+
 /// How a geometry track is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GeometryKind {
@@ -46,6 +58,21 @@ pub struct GeometryTrack {
     pub default_color: u32,
     /// Radius when `radii_m` is empty, m.
     pub default_radius_m: f32,
+}
+
+impl GeometryTrack {
+    fn clone_empty(&self) -> GeometryTrack {
+        GeometryTrack {
+            path: self.path.clone(),
+            kind: self.kind,
+            points_per_sample: self.points_per_sample,
+            points: Vec::new(),
+            colors: Vec::new(),
+            radii_m: Vec::new(),
+            default_color: self.default_color,
+            default_radius_m: self.default_radius_m,
+        }
+    }
 }
 
 /// Geometry that never moves (anchors, the floor), logged once.
@@ -208,6 +235,57 @@ impl Trace {
         self.time_s.is_empty()
     }
 
+    /// A copy of samples `range` (all declarations, the events of that span; the last block also
+    /// takes events after its last sample).
+    pub fn slice(&self, range: std::ops::Range<usize>) -> Trace {
+        let r = range.clone();
+        let (t0, t1) = if r.is_empty() {
+            (f64::INFINITY, f64::NEG_INFINITY)
+        } else {
+            (self.time_s[r.start], self.time_s[r.end - 1])
+        };
+        let last = r.end == self.len();
+        Trace {
+            time_s: self.time_s[r.clone()].to_vec(),
+            step: self.step[r.clone()].to_vec(),
+            series: self
+                .series
+                .iter()
+                .map(|s| Series {
+                    values: s.values[r.clone()].to_vec(),
+                    ..s.clone_empty()
+                })
+                .collect(),
+            geometry: self
+                .geometry
+                .iter()
+                .map(|g| GeometryTrack {
+                    points: g.points[r.start * g.points_per_sample..r.end * g.points_per_sample]
+                        .to_vec(),
+                    colors: if g.colors.is_empty() {
+                        Vec::new()
+                    } else {
+                        g.colors[r.clone()].to_vec()
+                    },
+                    radii_m: if g.radii_m.is_empty() {
+                        Vec::new()
+                    } else {
+                        g.radii_m[r.clone()].to_vec()
+                    },
+                    ..g.clone_empty()
+                })
+                .collect(),
+            statics: self.statics.clone(),
+            events: self
+                .events
+                .iter()
+                .filter(|e| e.time_s >= t0 && (e.time_s <= t1 || (last && e.time_s > t1)))
+                .cloned()
+                .collect(),
+            layout: self.layout.clone(),
+        }
+    }
+
     /// Checks that every series and track has one entry per sample.
     pub fn check(&self) -> Result<(), String> {
         let n = self.len();
@@ -244,3 +322,12 @@ impl Trace {
 pub const fn rgb(r: u8, g: u8, b: u8) -> u32 {
     ((r as u32) << 24) | ((g as u32) << 16) | ((b as u32) << 8) | 0xff
 }
+
+/// An observer that receives a trace's samples while the run goes, in blocks.
+pub trait TraceSink {
+    /// Receives samples `range` of `trace` (the series and tracks declared so far are final).
+    fn samples(&mut self, trace: &Trace, range: std::ops::Range<usize>) -> crate::Result<()>;
+}
+
+/// Samples per block handed to a [`TraceSink`] during a run.
+pub const SINK_BLOCK: usize = 250;

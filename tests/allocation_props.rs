@@ -38,8 +38,11 @@ const LIMITS: [CableLimits; 4] = [CableLimits {
 /// A previous state the controller can be in: a case, its active cables anywhere in range, the
 /// others at f_min.
 fn previous() -> impl Strategy<Value = (Option<Case>, [f64; 4])> {
-    (prop::option::of(0usize..4), prop::array::uniform4(0.1f64..100.0)).prop_map(|(c, f)| {
-        match c {
+    (
+        prop::option::of(0usize..4),
+        prop::array::uniform4(0.1f64..100.0),
+    )
+        .prop_map(|(c, f)| match c {
             None => (None, [0.1; 4]),
             Some(i) => {
                 let case = Case::ALL[i];
@@ -51,8 +54,7 @@ fn previous() -> impl Strategy<Value = (Option<Case>, [f64; 4])> {
                 }
                 (Some(case), f)
             }
-        }
-    })
+        })
 }
 
 proptest! {
@@ -129,5 +131,9 @@ fn each_case_drives_the_leg_the_way_its_cables_pull() {
     let b = leg().cable_jacobian(&[0.0, 0.0]);
     assert!(b[(0, 1)] < 0.0 && b[(0, 0)] > 0.0, "{b}");
     assert!(b[(1, 2)] > 0.0 && b[(1, 3)] < 0.0, "{b}");
-    assert_eq!((b[(1, 0)], b[(1, 1)]), (0.0, 0.0), "thigh cables cannot move the knee");
+    assert_eq!(
+        (b[(1, 0)], b[(1, 1)]),
+        (0.0, 0.0),
+        "thigh cables cannot move the knee"
+    );
 }

@@ -49,7 +49,10 @@ fn improved_controller_meets_the_papers_passive_figures() {
     let e = ss(&o);
     assert!(e[0] <= 0.3 && e[1] <= 1.05 && e[2] <= 0.7, "{e:?}");
     assert_eq!(o.metrics.get("cable_limit_violations"), Some(0.0));
-    assert_eq!(o.metrics.get_named("time_at_f_min_fraction", "cable1"), Some(1.0));
+    assert_eq!(
+        o.metrics.get_named("time_at_f_min_fraction", "cable1"),
+        Some(1.0)
+    );
 }
 
 #[test]
@@ -121,8 +124,16 @@ fn the_recording_holds_the_leg_the_cables_and_every_signal() {
         "plots/torque_nm/resistive/knee",
         "events",
     ] {
-        let rows = summary.entities.get(&format!("/{path}")).copied().unwrap_or(0);
-        assert!(rows > 0, "entity {path} missing; have {:?}", summary.entities.keys());
+        let rows = summary
+            .entities
+            .get(&format!("/{path}"))
+            .copied()
+            .unwrap_or(0);
+        assert!(
+            rows > 0,
+            "entity {path} missing; have {:?}",
+            summary.entities.keys()
+        );
         if path.starts_with("plots/") {
             // One row per sample, plus the static style row.
             assert_eq!(rows, samples + 1, "{path}: one row per sample");

@@ -9,7 +9,7 @@
 
 use super::AtomicFile;
 use crate::error::{Error, Result};
-use crate::trace::{GeometryKind, Layout, Trace};
+use crate::trace::{GeometryKind, Layout, Trace, TraceSink};
 use rerun::blueprint::components::PlayState;
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextLogView,
@@ -19,6 +19,7 @@ use rerun::{
     Color, LineStrip2D, LineStrips2D, Points2D, Position2D, Radius, RecordingStream,
     RecordingStreamBuilder, Scalars, SeriesLines, TextLog, TimeColumn,
 };
+use std::ops::Range;
 use std::path::Path;
 
 fn screen(p: [f64; 2]) -> [f32; 2] {
@@ -32,126 +33,270 @@ fn rr_err(path: &Path) -> impl Fn(String) -> Error + '_ {
     }
 }
 
-/// Writes `trace` to `path` as application `app_id`, atomically.
+/// Writes `trace` to `path` as application `app_id`, atomically, in one go.
 pub fn write_rrd(trace: &Trace, app_id: &str, path: &Path) -> Result<()> {
-    let file = AtomicFile::new(path)?;
-    let err = rr_err(path);
-    let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
-        .map_err(|e| err(format!("invalid application id '{app_id}': {e}")))?;
-    let rec = RecordingStreamBuilder::new(app)
-        .save(file.partial_path())
-        .map_err(|e| err(e.to_string()))?;
-    log_trace(&rec, trace, "").map_err(|e| err(e.to_string()))?;
-    rec.flush_blocking().map_err(|e| err(e.to_string()))?;
-    drop(rec);
-    file.commit()
+    RrdWriter::create(path, app_id)?.finish(trace)
 }
 
-/// Logs `trace` into `rec`, every entity path under `prefix` (empty for none), with its
-/// blueprint when `prefix` is empty.
-pub fn log_trace(
-    rec: &RecordingStream,
-    trace: &Trace,
-    prefix: &str,
-) -> std::result::Result<(), Box<dyn std::error::Error>> {
-    trace.check()?;
-    let p = |path: &str| {
-        if prefix.is_empty() {
-            path.to_string()
+/// An `.rrd` being written while a run goes: each block of samples is copied and handed to a
+/// worker thread that logs it, so that encoding runs beside the simulation on another core. The
+/// file appears under its name only after [`RrdWriter::finish`].
+pub struct RrdWriter {
+    tx: Option<std::sync::mpsc::Sender<Block>>,
+    worker: Option<std::thread::JoinHandle<Result<(), String>>>,
+    target: std::path::PathBuf,
+    file: Option<AtomicFile>,
+    sent: usize,
+}
+
+enum Block {
+    Samples(Trace, bool),
+    Finish(Option<Layout>),
+}
+
+impl RrdWriter {
+    /// Opens `<path>.partial` for application `app_id`.
+    pub fn create(path: &Path, app_id: &str) -> Result<Self> {
+        let file = AtomicFile::new(path)?;
+        let err = rr_err(path);
+        let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
+            .map_err(|e| err(format!("invalid application id '{app_id}': {e}")))?;
+        let rec = RecordingStreamBuilder::new(app)
+            .save(file.partial_path())
+            .map_err(|e| err(e.to_string()))?;
+        let (tx, rx) = std::sync::mpsc::channel::<Block>();
+        let worker = std::thread::spawn(move || -> Result<(), String> {
+            let run = || -> Result<(), Dyn> {
+                for block in rx {
+                    match block {
+                        Block::Samples(t, first) => {
+                            if first {
+                                log_styles(&rec, &t, "")?;
+                            }
+                            log_samples(&rec, &t, "", 0..t.len())?;
+                        }
+                        Block::Finish(layout) => {
+                            if let Some(layout) = layout {
+                                log_blueprint(&rec, &layout)?;
+                            }
+                            rec.flush_blocking()?;
+                            return Ok(());
+                        }
+                    }
+                }
+                Err("the run ended without finishing the recording".into())
+            };
+            run().map_err(|e| e.to_string())
+        });
+        Ok(Self {
+            tx: Some(tx),
+            worker: Some(worker),
+            target: path.to_path_buf(),
+            file: Some(file),
+            sent: 0,
+        })
+    }
+
+    fn send(&mut self, block: Block) -> Result<()> {
+        let ok = self.tx.as_ref().is_some_and(|tx| tx.send(block).is_ok());
+        if ok {
+            Ok(())
         } else {
-            format!("{prefix}/{path}")
+            self.join()
+                .and(Err("the recording worker stopped".to_string()))
+                .map_err(|m| rr_err(&self.target)(m))
         }
-    };
-    let times = || {
-        [
-            TimeColumn::new_duration_secs("sim_time", trace.time_s.iter().copied()),
-            TimeColumn::new_sequence("step", trace.step.iter().copied()),
-        ]
-    };
+    }
+
+    fn join(&mut self) -> Result<(), String> {
+        self.tx = None;
+        match self.worker.take().map(|w| w.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err("the recording worker panicked".into()),
+            None => Ok(()),
+        }
+    }
+
+    /// Sends whatever of `trace` has not been sent and the blueprint, waits for the file to be
+    /// written, and moves it into place.
+    pub fn finish(mut self, trace: &Trace) -> Result<()> {
+        if self.sent < trace.len() || self.sent == 0 {
+            let first = self.sent == 0;
+            self.send(Block::Samples(trace.slice(self.sent..trace.len()), first))?;
+        }
+        self.send(Block::Finish(trace.layout.clone()))?;
+        let target = self.target.clone();
+        self.join().map_err(|m| rr_err(&target)(m))?;
+        match self.file.take() {
+            Some(file) => file.commit(),
+            None => Ok(()),
+        }
+    }
+}
+
+impl TraceSink for RrdWriter {
+    fn samples(&mut self, trace: &Trace, range: Range<usize>) -> Result<()> {
+        if range.is_empty() {
+            return Ok(());
+        }
+        let first = self.sent == 0;
+        self.send(Block::Samples(trace.slice(range.clone()), first))?;
+        self.sent = self.sent.max(range.end);
+        Ok(())
+    }
+}
+
+impl Drop for RrdWriter {
+    fn drop(&mut self) {
+        // An unfinished recording: stop the worker; the partial file is removed by AtomicFile.
+        let _ = self.join();
+    }
+}
+
+type Dyn = Box<dyn std::error::Error>;
+
+fn prefixed(prefix: &str, path: &str) -> String {
+    if prefix.is_empty() {
+        path.to_string()
+    } else {
+        format!("{prefix}/{path}")
+    }
+}
+
+/// Logs `trace` into `rec` in one go, every entity under `prefix` (empty for none), with its
+/// blueprint when `prefix` is empty.
+pub fn log_trace(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
+    log_styles(rec, trace, prefix)?;
+    log_samples(rec, trace, prefix, 0..trace.len())?;
+    if prefix.is_empty() {
+        if let Some(layout) = &trace.layout {
+            log_blueprint(rec, layout)?;
+        }
+    }
+    Ok(())
+}
+
+/// The static parts: series styles, fixed track styles, static geometry.
+fn log_styles(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
     for s in &trace.series {
-        let name = s.path.rsplit('/').next().unwrap_or(&s.path).to_string();
-        let label = s.path.split('/').skip(1).collect::<Vec<_>>().join(" ");
-        let label = if label.is_empty() { name } else { label };
         rec.log_static(
-            p(&s.path),
+            prefixed(prefix, &s.path),
             &SeriesLines::new()
                 .with_colors([Color::from_u32(s.color)])
-                .with_names([label])
+                .with_names([s.label.clone()])
                 .with_widths([1.5f32]),
-        )?;
-        rec.send_columns(
-            p(&s.path),
-            times(),
-            Scalars::new(s.values.iter().copied()).columns_of_unit_batches()?,
         )?;
     }
     for g in &trace.geometry {
-        let n = trace.len();
-        let k = g.points_per_sample;
+        let style_static = g.colors.is_empty() || g.kind == GeometryKind::Points;
+        if !style_static {
+            continue;
+        }
+        let path = prefixed(prefix, &g.path);
         match g.kind {
-            GeometryKind::Strip => {
-                let strips: Vec<LineStrip2D> = g
-                    .points
-                    .chunks(k.max(1))
-                    .map(|c| LineStrip2D::from_iter(c.iter().map(|&q| screen(q))))
-                    .collect();
-                let mut arch = LineStrips2D::update_fields().with_strips(strips);
-                if g.colors.is_empty() {
-                    rec.log_static(
-                        p(&g.path),
-                        &LineStrips2D::update_fields()
-                            .with_colors([Color::from_u32(g.default_color)])
-                            .with_radii([Radius::new_scene_units(g.default_radius_m)]),
-                    )?;
-                } else {
-                    arch = arch
-                        .with_colors(g.colors.iter().map(|&c| Color::from_u32(c)))
-                        .with_radii(g.radii_m.iter().map(|&r| Radius::new_scene_units(r)));
-                }
-                rec.send_columns(p(&g.path), times(), arch.columns_of_unit_batches()?)?;
-            }
-            GeometryKind::Points => {
-                rec.log_static(
-                    p(&g.path),
-                    &Points2D::update_fields()
-                        .with_colors([Color::from_u32(g.default_color)])
-                        .with_radii([Radius::new_scene_units(g.default_radius_m)]),
-                )?;
-                let arch = Points2D::update_fields()
-                    .with_positions(g.points.iter().map(|&q| Position2D::from(screen(q))));
-                rec.send_columns(
-                    p(&g.path),
-                    times(),
-                    arch.columns(std::iter::repeat_n(k, n))?,
-                )?;
-            }
+            GeometryKind::Strip => rec.log_static(
+                path,
+                &LineStrips2D::update_fields()
+                    .with_colors([Color::from_u32(g.default_color)])
+                    .with_radii([Radius::new_scene_units(g.default_radius_m)]),
+            )?,
+            GeometryKind::Points => rec.log_static(
+                path,
+                &Points2D::update_fields()
+                    .with_colors([Color::from_u32(g.default_color)])
+                    .with_radii([Radius::new_scene_units(g.default_radius_m)]),
+            )?,
         }
     }
     for s in &trace.statics {
         rec.log_static(
-            p(&s.path),
+            prefixed(prefix, &s.path),
             &Points2D::new(s.points.iter().map(|&q| screen(q)))
                 .with_labels(s.labels.clone())
                 .with_colors([Color::from_u32(s.color)])
                 .with_radii([Radius::new_scene_units(s.radius_m)]),
         )?;
     }
-    for e in &trace.events {
-        rec.set_duration_secs("sim_time", e.time_s);
-        rec.set_time_sequence("step", e.step);
-        rec.log(p("events"), &TextLog::new(e.text.clone()))?;
+    Ok(())
+}
+
+/// Samples `range` of every series and track, column-wise, and the events in that time span.
+fn log_samples(
+    rec: &RecordingStream,
+    trace: &Trace,
+    prefix: &str,
+    range: Range<usize>,
+) -> Result<(), Dyn> {
+    trace.check()?;
+    let times = || {
+        [
+            TimeColumn::new_duration_secs("sim_time", trace.time_s[range.clone()].iter().copied()),
+            TimeColumn::new_sequence("step", trace.step[range.clone()].iter().copied()),
+        ]
+    };
+    for s in &trace.series {
+        rec.send_columns(
+            prefixed(prefix, &s.path),
+            times(),
+            Scalars::new(s.values[range.clone()].iter().copied()).columns_of_unit_batches()?,
+        )?;
     }
-    if prefix.is_empty() {
-        if let Some(layout) = &trace.layout {
-            Blueprint::new(container(layout))
-                .with_time_panel(
-                    TimePanel::new()
-                        .with_timeline("sim_time")
-                        .with_play_state(PlayState::Paused),
-                )
-                .send(rec, BlueprintActivation::default())?;
+    for g in &trace.geometry {
+        let k = g.points_per_sample;
+        let pts = &g.points[range.start * k..range.end * k];
+        let path = prefixed(prefix, &g.path);
+        match g.kind {
+            GeometryKind::Strip => {
+                let strips: Vec<LineStrip2D> = pts
+                    .chunks(k.max(1))
+                    .map(|c| LineStrip2D::from_iter(c.iter().map(|&q| screen(q))))
+                    .collect();
+                let mut arch = LineStrips2D::update_fields().with_strips(strips);
+                if !g.colors.is_empty() {
+                    arch = arch
+                        .with_colors(g.colors[range.clone()].iter().map(|&c| Color::from_u32(c)))
+                        .with_radii(
+                            g.radii_m[range.clone()]
+                                .iter()
+                                .map(|&r| Radius::new_scene_units(r)),
+                        );
+                }
+                rec.send_columns(path, times(), arch.columns_of_unit_batches()?)?;
+            }
+            GeometryKind::Points => {
+                let arch = Points2D::update_fields()
+                    .with_positions(pts.iter().map(|&q| Position2D::from(screen(q))));
+                rec.send_columns(
+                    path,
+                    times(),
+                    arch.columns(std::iter::repeat_n(k, range.len()))?,
+                )?;
+            }
         }
     }
+    // Events of the span: `log_samples` is called on a whole trace or on a slice of one.
+    let (t0, t1) = (trace.time_s[range.start], trace.time_s[range.end - 1]);
+    let last = range.end == trace.len();
+    for e in trace
+        .events
+        .iter()
+        .filter(|e| e.time_s >= t0 && (e.time_s <= t1 || (last && e.time_s > t1)))
+    {
+        rec.set_duration_secs("sim_time", e.time_s);
+        rec.set_time_sequence("step", e.step);
+        rec.log(prefixed(prefix, "events"), &TextLog::new(e.text.clone()))?;
+    }
+    Ok(())
+}
+
+fn log_blueprint(rec: &RecordingStream, layout: &Layout) -> Result<(), Dyn> {
+    Blueprint::new(container(layout))
+        .with_time_panel(
+            TimePanel::new()
+                .with_timeline("sim_time")
+                .with_play_state(PlayState::Paused),
+        )
+        .send(rec, BlueprintActivation::default())?;
     Ok(())
 }
 

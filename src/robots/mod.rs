@@ -7,7 +7,7 @@ pub mod cable_leg;
 use crate::error::Result;
 use crate::metrics::Metrics;
 use crate::scenario::Scenario;
-use crate::trace::Trace;
+use crate::trace::{Trace, TraceSink};
 
 /// What a run produced.
 #[derive(Clone, Debug)]
@@ -60,8 +60,17 @@ impl Prepared {
 
     /// Runs the simulation; `trace` selects whether signals are kept for recording.
     pub fn simulate(&self, trace: bool) -> Result<RunOutput> {
+        self.simulate_into(trace, None)
+    }
+
+    /// Runs the simulation, handing the trace to `sink` in blocks while it runs.
+    pub fn simulate_into(
+        &self,
+        trace: bool,
+        sink: Option<&mut dyn TraceSink>,
+    ) -> Result<RunOutput> {
         match self {
-            Prepared::CableLeg(s) => s.run(trace),
+            Prepared::CableLeg(s) => s.run(trace, sink),
         }
     }
 }

@@ -33,7 +33,7 @@ use crate::model::{JointKind, PlanarModel};
 use crate::physics::{PhysicsSettings, World};
 use crate::robots::RunOutput;
 use crate::scenario::Scenario;
-use crate::trace::{rgb, GeometryKind, Layout, SeriesId, Trace, TrackId};
+use crate::trace::{rgb, GeometryKind, Layout, SeriesId, Trace, TraceSink, TrackId, SINK_BLOCK};
 use config::{CableLegFile, Derivatives, Mode};
 use controller::{
     CableLimits, Command, Controller, ControllerSettings, DesiredDerivatives, Sensors, Trajectory,
@@ -324,13 +324,14 @@ impl Setup {
             .perturbed(|| tol * (2.0 * rng.random::<f64>() - 1.0))
     }
 
-    /// Runs the scenario (and, in active-assistive mode, its passive reference first).
-    pub fn run(&self, keep_trace: bool) -> Result<RunOutput> {
+    /// Runs the scenario (and, in active-assistive mode, its passive reference first), keeping
+    /// the trace when `keep_trace` or a `sink` is given; the sink gets it in blocks as it grows.
+    pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         let out = match self.file.patient.mode {
-            Mode::Passive => self.simulate(None, keep_trace)?,
+            Mode::Passive => self.simulate(None, keep_trace, sink)?,
             Mode::ActiveAssistive => {
-                let reference = self.simulate(None, false)?.cable_torques;
-                self.simulate(Some(reference), keep_trace)?
+                let reference = self.simulate(None, false, None)?.cable_torques;
+                self.simulate(Some(reference), keep_trace, sink)?
             }
         };
         Ok(RunOutput {
@@ -350,7 +351,12 @@ impl Setup {
     }
 
     /// One simulation. `reference`: the passive run's cable torques (active-assistive mode).
-    fn simulate(&self, reference: Option<Vec<[f64; 2]>>, keep_trace: bool) -> Result<SimOut> {
+    fn simulate(
+        &self,
+        reference: Option<Vec<[f64; 2]>>,
+        keep_trace: bool,
+        mut sink: Option<&mut dyn TraceSink>,
+    ) -> Result<SimOut> {
         let mut world = World::new(&self.model, &self.physics)?;
         let init = &self.file.initial;
         let nj = self.model.ndofs();
@@ -390,7 +396,8 @@ impl Setup {
             rate: self.file.sensors.rate_noise_radps,
             torque: self.file.sensors.torque_noise_nm,
         };
-        let mut rec = keep_trace.then(|| Recorder::new(self));
+        let mut rec = (keep_trace || sink.is_some()).then(|| Recorder::new(self));
+        let mut sent = 0usize;
         let mut acc = Accumulator::new(self);
 
         let period = settings.period_s;
@@ -476,6 +483,13 @@ impl Setup {
                             tau_m,
                         },
                     );
+                    let n = rec.trace.len();
+                    if let Some(sink) = sink.as_deref_mut() {
+                        if n - sent >= SINK_BLOCK {
+                            sink.samples(&rec.trace, sent..n)?;
+                            sent = n;
+                        }
+                    }
                 }
             }
             for (i, c) in self.cables.iter().enumerate() {
