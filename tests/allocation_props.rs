@@ -70,8 +70,7 @@ proptest! {
         let q = [q[0], knee];
         let b = leg().cable_jacobian(&q);
         let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
-        for i in 0..4 {
-            let f = a.forces_n[i];
+        for (i, &f) in a.forces_n.iter().enumerate() {
             prop_assert!((0.1..=100.0).contains(&f), "cable {i}: {f}");
             prop_assert!((f - prev[i]).abs() <= 2.0 + 1e-9, "cable {i}: {} -> {f}", prev[i]);
             if !a.case.is_active(i) {
@@ -93,7 +92,7 @@ proptest! {
         let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
         let active = [a.case.thigh, a.case.shank];
         let unclamped = active.iter().zip(a.unclamped_n).all(|(&i, f)| {
-            f >= 0.1 && f <= 100.0 && (f - prev[i]).abs() <= 2.0
+            (0.1..=100.0).contains(&f) && (f - prev[i]).abs() <= 2.0
         });
         if a.acceptable && unclamped {
             let produced = b * Vector4::from(a.forces_n);

@@ -86,9 +86,9 @@ pub fn active_forces(
     limits: &[CableLimits; 4],
 ) -> Option<[f64; 2]> {
     let mut rhs = *q_req;
-    for i in 0..4 {
+    for (i, lim) in limits.iter().enumerate() {
         if !case.is_active(i) {
-            rhs -= b.column(i) * limits[i].f_min_n;
+            rhs -= b.column(i) * lim.f_min_n;
         }
     }
     let a = Matrix2::from_columns(&[b.column(case.thigh), b.column(case.shank)]);

@@ -717,9 +717,7 @@ impl Accumulator {
         self.controls += 1;
         let eps = 1e-9;
         let mut bad = false;
-        for i in 0..4 {
-            let f = cmd.forces_n[i];
-            let l = &self.limits[i];
+        for (i, (&f, l)) in cmd.forces_n.iter().zip(&self.limits).enumerate() {
             if f < l.f_min_n - eps
                 || f > l.f_max_n + eps
                 || (f - before[i]).abs() > l.df_max_n + eps
