@@ -9,7 +9,9 @@ use nalgebra::{Vector2, Vector4};
 use proptest::prelude::*;
 use rehabsim::model::urdf::load_str;
 use rehabsim::robots::cable_leg::analytic_model;
-use rehabsim::robots::cable_leg::controller::{allocate, CableLimits, Case};
+use rehabsim::robots::cable_leg::controller::{
+    active_forces, allocate, Allocation, CableLimits, Case,
+};
 use rehabsim::robots::cable_leg::dynamics::LegModel;
 use std::sync::OnceLock;
 
@@ -57,19 +59,34 @@ fn previous() -> impl Strategy<Value = (Option<Case>, [f64; 4])> {
         })
 }
 
+/// A situation: a pose, the requested torques, and the previous case and tensions.
+type Situation = ([f64; 2], [f64; 2], Option<Case>, [f64; 4]);
+
+fn situation() -> impl Strategy<Value = Situation> {
+    (
+        -1.4f64..0.3,
+        0.0f64..2.0,
+        prop::array::uniform2(-150.0f64..150.0),
+        previous(),
+    )
+        .prop_map(|(hip, knee, requested, (case, prev))| ([hip, knee], requested, case, prev))
+}
+
+/// Moment arms at the situation's pose and the allocation there.
+fn allocate_in(s: &Situation) -> (nalgebra::Matrix2x4<f64>, Allocation) {
+    let (q, requested, prev_case, prev) = s;
+    let b = leg().cable_jacobian(q);
+    let a = allocate(&Vector2::from(*requested), &b, prev, *prev_case, &LIMITS);
+    (b, a)
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
     #[test]
-    fn tensions_respect_every_limit_and_one_cable_per_segment_is_active(
-        q in prop::array::uniform2(-1.4f64..0.3),
-        knee in 0.0f64..2.0,
-        requested in prop::array::uniform2(-150.0f64..150.0),
-        (prev_case, prev) in previous(),
-    ) {
-        let q = [q[0], knee];
-        let b = leg().cable_jacobian(&q);
-        let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
+    fn tensions_respect_every_limit_and_one_cable_per_segment_is_active(s in situation()) {
+        let (_, a) = allocate_in(&s);
+        let prev = s.3;
         for (i, &f) in a.forces_n.iter().enumerate() {
             prop_assert!((0.1..=100.0).contains(&f), "cable {i}: {f}");
             prop_assert!((f - prev[i]).abs() <= 2.0 + 1e-9, "cable {i}: {} -> {f}", prev[i]);
@@ -81,40 +98,25 @@ proptest! {
     }
 
     #[test]
-    fn an_unclamped_allocation_reproduces_the_requested_torques(
-        q in prop::array::uniform2(-1.4f64..0.3),
-        knee in 0.0f64..2.0,
-        requested in prop::array::uniform2(-150.0f64..150.0),
-        (prev_case, prev) in previous(),
-    ) {
-        let q = [q[0], knee];
-        let b = leg().cable_jacobian(&q);
-        let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
+    fn an_unclamped_allocation_reproduces_the_requested_torques(s in situation()) {
+        let (b, a) = allocate_in(&s);
+        let (requested, prev) = (Vector2::from(s.1), s.3);
         let active = [a.case.thigh, a.case.shank];
         let unclamped = active.iter().zip(a.unclamped_n).all(|(&i, f)| {
             (0.1..=100.0).contains(&f) && (f - prev[i]).abs() <= 2.0
         });
         if a.acceptable && unclamped {
             let produced = b * Vector4::from(a.forces_n);
-            prop_assert!((produced - Vector2::from(requested)).norm() < 1e-8,
+            prop_assert!((produced - requested).norm() < 1e-8,
                 "requested {requested:?}, produced {produced:?}");
         }
     }
 
     #[test]
-    fn the_previous_case_is_kept_when_it_is_acceptable(
-        q in prop::array::uniform2(-1.4f64..0.3),
-        knee in 0.0f64..2.0,
-        requested in prop::array::uniform2(-150.0f64..150.0),
-        (prev_case, prev) in previous(),
-    ) {
-        let q = [q[0], knee];
-        let b = leg().cable_jacobian(&q);
-        let a = allocate(&Vector2::from(requested), &b, &prev, prev_case, &LIMITS);
-        if let Some(p) = prev_case {
-            let f = rehabsim::robots::cable_leg::controller::active_forces(
-                p, &Vector2::from(requested), &b, &LIMITS);
-            if let Some([x, y]) = f {
+    fn the_previous_case_is_kept_when_it_is_acceptable(s in situation()) {
+        let (b, a) = allocate_in(&s);
+        if let Some(p) = s.2 {
+            if let Some([x, y]) = active_forces(p, &Vector2::from(s.1), &b, &LIMITS) {
                 if x > 0.0 && y > 0.0 {
                     prop_assert_eq!(a.case, p);
                 }
@@ -135,4 +137,20 @@ fn each_case_drives_the_leg_the_way_its_cables_pull() {
         (0.0, 0.0),
         "thigh cables cannot move the knee"
     );
+}
+
+#[test]
+fn a_reachable_request_is_met_exactly_by_the_case_that_can_pull_it() {
+    // Torques made by cables 2 and 3 (case 3) within one rate step of pre-tension: the
+    // allocation must find case 3 and those very tensions.
+    let q = [-0.5, 0.5];
+    let b = leg().cable_jacobian(&q);
+    let f = [0.1, 1.5, 1.2, 0.1];
+    let requested = b * Vector4::from(f);
+    let a = allocate(&requested, &b, &[0.1; 4], None, &LIMITS);
+    assert_eq!(a.case.number(), 3);
+    assert!(a.acceptable);
+    for i in 0..4 {
+        assert!((a.forces_n[i] - f[i]).abs() < 1e-9, "{:?}", a.forces_n);
+    }
 }
