@@ -24,6 +24,9 @@ pub struct Cli {
 pub enum Command {
     /// Run one scenario: print its metrics, write a Rerun recording (and optionally JSON, CSV).
     Run(RunArgs),
+    /// Compare a robot's analytic model with the rigid-body physics: trajectories, energy,
+    /// convergence order, and the paper's printed matrices against the engine.
+    Validate(RunArgs),
 }
 
 /// Arguments of `run`.
@@ -49,11 +52,20 @@ pub struct RunArgs {
     pub set: Vec<String>,
 }
 
+/// Writes to stdout; a closed pipe (`rehabsim ... | head`) ends the output quietly instead of
+/// panicking as `println!` would.
+fn emit(text: &str) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let _ = out.write_all(text.as_bytes()).and_then(|_| out.flush());
+}
+
 /// Entry point of the binary: parses arguments, runs, prints errors once, sets the exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run(args) => run(&args),
+        Command::Validate(args) => validate(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -121,9 +133,9 @@ fn run(args: &RunArgs) -> Result<()> {
         (None, false) => None,
     };
     let timed = run_and_record(&scenario, rrd.as_deref(), args.csv.is_some())?;
-    print_table(&timed);
+    emit(&table(&timed));
     if let Some(p) = &rrd {
-        println!("recording: {}", p.display());
+        emit(&format!("recording: {}\n", p.display()));
     }
     if let Some(p) = &args.json {
         let text =
@@ -139,10 +151,13 @@ fn run(args: &RunArgs) -> Result<()> {
     Ok(())
 }
 
-/// Prints the metrics as a Markdown table, with the published figures beside them.
-pub fn print_table(t: &Timed) {
+/// The metrics as a Markdown table, with the published figures beside them.
+pub fn table(t: &Timed) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
     let o = &t.output;
-    println!(
+    let _ = writeln!(
+        s,
         "scenario {} (robot {}): {} s simulated in {} physics steps, wall {:.3} s",
         o.scenario,
         o.robot,
@@ -153,20 +168,17 @@ pub fn print_table(t: &Timed) {
     let rows = o.metrics.rows();
     let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(6).max(6);
     let has_ref = !o.reference.is_empty();
+    let rule = "-".repeat(width + 2);
     if has_ref {
-        println!(
+        let _ = writeln!(
+            s,
             "| {:width$} | {:>12} | {:>12} |",
             "metric", "rehabsim", "paper"
         );
-        println!(
-            "|{}|{}|{}|",
-            "-".repeat(width + 2),
-            "-".repeat(14),
-            "-".repeat(14)
-        );
+        let _ = writeln!(s, "|{rule}|{}|{}|", "-".repeat(14), "-".repeat(14));
     } else {
-        println!("| {:width$} | {:>12} |", "metric", "value");
-        println!("|{}|{}|", "-".repeat(width + 2), "-".repeat(14));
+        let _ = writeln!(s, "| {:width$} | {:>12} |", "metric", "value");
+        let _ = writeln!(s, "|{rule}|{}|", "-".repeat(14));
     }
     for (k, v) in rows {
         if has_ref {
@@ -176,9 +188,43 @@ pub fn print_table(t: &Timed) {
                 .find(|(rk, _)| *rk == k)
                 .map(|(_, x)| fmt(*x))
                 .unwrap_or_default();
-            println!("| {k:width$} | {v:>12} | {r:>12} |");
+            let _ = writeln!(s, "| {k:width$} | {v:>12} | {r:>12} |");
         } else {
-            println!("| {k:width$} | {v:>12} |");
+            let _ = writeln!(s, "| {k:width$} | {v:>12} |");
         }
     }
+    s
+}
+
+fn validate(args: &RunArgs) -> Result<()> {
+    let scenario = Scenario::load(&args.scenario, &args.set)?;
+    let rrd = match (&args.rrd, args.no_rrd) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => None,
+        (None, false) => Some(PathBuf::from(format!("{}.rrd", scenario.meta.name))),
+    };
+    for p in [&args.json, &args.csv, &rrd].into_iter().flatten() {
+        AtomicFile::new(p)?;
+    }
+    let (report, model) = robots::validate(&scenario)?;
+    emit(&report.text());
+    if let Some(p) = &rrd {
+        record::rerun::write_rrd(
+            &report.trace(&model),
+            &format!("rehabsim/{}", scenario.meta.name),
+            p,
+        )?;
+        emit(&format!("recording: {}\n", p.display()));
+    }
+    if let Some(p) = &args.json {
+        let text = serde_json::to_string_pretty(&report.to_json()).map_err(|e| Error::Write {
+            path: p.clone(),
+            message: e.to_string(),
+        })?;
+        AtomicFile::new(p)?.write_all(text.as_bytes())?;
+    }
+    if let Some(p) = &args.csv {
+        AtomicFile::new(p)?.write_all(report.to_csv().as_bytes())?;
+    }
+    Ok(())
 }

@@ -11,6 +11,7 @@
 //! - [`robots`]: one module per robot (model assembly, controller, patient, metrics).
 //! - [`trace`], [`metrics`], [`record`]: observers of a run and their file writers.
 //! - [`analytic`]: integrators for the papers' models, independent of rapier.
+//! - [`validate`]: analytic models against the physics, robot-generic.
 //! - [`cli`]: the command line on top.
 #![warn(missing_docs)]
 
@@ -24,5 +25,6 @@ pub mod record;
 pub mod robots;
 pub mod scenario;
 pub mod trace;
+pub mod validate;
 
 pub use error::{Error, Result};

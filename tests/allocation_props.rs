@@ -150,7 +150,7 @@ fn a_reachable_request_is_met_exactly_by_the_case_that_can_pull_it() {
     let a = allocate(&requested, &b, &[0.1; 4], None, &LIMITS);
     assert_eq!(a.case.number(), 3);
     assert!(a.acceptable);
-    for i in 0..4 {
-        assert!((a.forces_n[i] - f[i]).abs() < 1e-9, "{:?}", a.forces_n);
+    for (got, want) in a.forces_n.iter().zip(f) {
+        assert!((got - want).abs() < 1e-9, "{:?}", a.forces_n);
     }
 }

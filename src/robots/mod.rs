@@ -79,3 +79,23 @@ impl Prepared {
 pub fn simulate(scenario: &Scenario, trace: bool) -> Result<RunOutput> {
     prepare(scenario)?.simulate(trace)
 }
+
+/// Robots with an analytic model that `rehabsim validate` can compare against the physics.
+pub const VALIDATABLE: &[&str] = &["cable_leg"];
+
+/// Runs a validate scenario; returns the report and the planar model it ran.
+pub fn validate(
+    scenario: &Scenario,
+) -> Result<(crate::validate::Report, crate::model::PlanarModel)> {
+    match scenario.meta.robot.as_str() {
+        "cable_leg" => cable_leg::validate::run(scenario),
+        other if ROBOTS.contains(&other) => Err(scenario.error(format!(
+            "robot '{other}' has no analytic model to validate against; robots with one: {}",
+            VALIDATABLE.join(", ")
+        ))),
+        other => Err(scenario.error(format!(
+            "scenario.robot = \"{other}\" is not a known robot; robots with an analytic model: {}",
+            VALIDATABLE.join(", ")
+        ))),
+    }
+}

@@ -26,6 +26,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod patient;
 pub mod resistive;
+pub mod validate;
 
 use crate::error::{Error, Result};
 use crate::metrics::Metrics;
@@ -350,6 +351,20 @@ impl Setup {
         })
     }
 
+    /// Runs the scenario and returns its inputs per control step: the cable tensions and the
+    /// patient's torques (for replaying them open loop).
+    pub fn record_inputs(&self) -> Result<RecordedInputs> {
+        let reference = match self.file.patient.mode {
+            Mode::Passive => None,
+            Mode::ActiveAssistive => Some(self.simulate(None, false, None)?.cable_torques),
+        };
+        let out = self.simulate(reference, false, None)?;
+        Ok(RecordedInputs {
+            forces_n: out.forces,
+            patient_nm: out.patient,
+        })
+    }
+
     /// One simulation. `reference`: the passive run's cable torques (active-assistive mode).
     fn simulate(
         &self,
@@ -414,6 +429,8 @@ impl Setup {
         let mut tau_p = [0.0; 2];
         let mut previous_case = None;
         let mut cable_torques = Vec::new();
+        let mut forces_log = Vec::new();
+        let mut patient_log = Vec::new();
         for step in 0..self.total_steps {
             let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
             if !(q.iter().chain(qd.iter()).all(|x| x.is_finite())) {
@@ -459,6 +476,8 @@ impl Setup {
                     net.y + noise.draw(noise.torque),
                 ]);
                 cable_torques.push([q_cable.x, q_cable.y]);
+                forces_log.push(forces);
+                patient_log.push(tau_p);
                 acc.control_step(t, &before, &cmd, &q_cable, &tau_p);
                 if previous_case != Some(cmd.allocation.case) {
                     if let (Some(rec), Some(prev)) = (rec.as_mut(), previous_case) {
@@ -515,8 +534,19 @@ impl Setup {
             metrics,
             trace: rec.map(|r| r.trace).unwrap_or_default(),
             cable_torques,
+            forces: forces_log,
+            patient: patient_log,
         })
     }
+}
+
+/// A run's inputs, one entry per control step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedInputs {
+    /// Cable tensions, N.
+    pub forces_n: Vec<[f64; 4]>,
+    /// Patient torques (hip, knee), N·m.
+    pub patient_nm: Vec<[f64; 2]>,
 }
 
 struct SimOut {
@@ -525,6 +555,8 @@ struct SimOut {
     metrics: Metrics,
     trace: Trace,
     cable_torques: Vec<[f64; 2]>,
+    forces: Vec<[f64; 4]>,
+    patient: Vec<[f64; 2]>,
 }
 
 fn switch_text(from: controller::Case, to: controller::Case, t: f64) -> String {
