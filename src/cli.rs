@@ -27,6 +27,54 @@ pub enum Command {
     /// Compare a robot's analytic model with the rigid-body physics: trajectories, energy,
     /// convergence order, and the paper's printed matrices against the engine.
     Validate(RunArgs),
+    /// Run several scenarios, or variants of one (each `--set` is a variant), side by side.
+    Compare(CompareArgs),
+    /// Run the Cartesian product of parameter grids in parallel; write results, a summary and
+    /// plots.
+    Sweep(SweepArgs),
+}
+
+/// Arguments of `compare`.
+#[derive(Debug, clap::Args)]
+pub struct CompareArgs {
+    /// Scenario files (TOML).
+    #[arg(required = true)]
+    pub scenarios: Vec<PathBuf>,
+    /// A variant: the scenario(s) with this override, e.g. `--set controller.kd=10`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Write one recording with every run under `/runs/<name>/`.
+    #[arg(long)]
+    pub rrd: Option<PathBuf>,
+    /// Table format.
+    #[arg(long, value_enum, default_value = "markdown")]
+    pub format: crate::study::TableFormat,
+    /// Parallel runs (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
+}
+
+/// Arguments of `sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The scenario file, or a sweep file (TOML with a `[sweep]` table naming the scenario,
+    /// its grid and its ranking metric).
+    pub scenario: PathBuf,
+    /// A swept parameter: `KEY=V1,V2,...` (repeat for a grid; added to a sweep file's).
+    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    pub grid: Vec<String>,
+    /// Output folder (created): results.csv, summary.md, PNG plots.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Metric that ranks the runs, lower is better (default: the first `ss_max_abs_err_*`).
+    #[arg(long)]
+    pub metric: Option<String>,
+    /// Record the N best runs by `--metric` into `<out>/best.rrd`.
+    #[arg(long, default_value_t = 0)]
+    pub rrd_best: usize,
+    /// Parallel runs (default: the machine's cores).
+    #[arg(long)]
+    pub jobs: Option<usize>,
 }
 
 /// Arguments of `run`.
@@ -66,6 +114,8 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Validate(args) => validate(&args),
+        Command::Compare(args) => compare(&args),
+        Command::Sweep(args) => sweep(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -225,6 +275,193 @@ fn validate(args: &RunArgs) -> Result<()> {
     }
     if let Some(p) = &args.csv {
         AtomicFile::new(p)?.write_all(report.to_csv().as_bytes())?;
+    }
+    Ok(())
+}
+
+fn jobs(j: Option<usize>) -> usize {
+    j.unwrap_or_else(|| {
+        std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1)
+    })
+}
+
+fn progress(n: usize, what: &str) -> indicatif::ProgressBar {
+    let pb = indicatif::ProgressBar::new(n as u64);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{msg} [{bar:40}] {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
+    ) {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_message(what.to_string());
+    pb
+}
+
+fn compare(args: &CompareArgs) -> Result<()> {
+    use crate::study;
+    if let Some(p) = &args.rrd {
+        AtomicFile::new(p)?;
+    }
+    let variants = study::compare_variants(&args.scenarios, &args.set)?;
+    let pb = progress(variants.len(), "compare");
+    let results = study::run_all(&variants, args.rrd.is_some(), jobs(args.jobs), &|| {
+        pb.inc(1)
+    });
+    pb.finish_and_clear();
+    emit(&study::metrics_table(&results, args.format));
+    if let Some(p) = &args.rrd {
+        study::write_comparison_rrd(&results, "rehabsim/compare", p)?;
+        emit(&format!("recording: {}\n", p.display()));
+    }
+    let failed: Vec<&str> = results
+        .iter()
+        .filter(|r| r.output.is_err())
+        .map(|r| r.name.as_str())
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Error::Simulation(format!(
+            "runs failed: {}",
+            failed.join(", ")
+        )))
+    }
+}
+
+fn sweep(args: &SweepArgs) -> Result<()> {
+    use crate::study;
+    let (scenario, grids, file_metric) = match study::read_sweep_file(&args.scenario)? {
+        Some((s, mut g, m)) => {
+            g.extend(args.grid.iter().cloned());
+            (s, g, m)
+        }
+        None => (args.scenario.clone(), args.grid.clone(), None),
+    };
+    if grids.is_empty() {
+        return Err(Error::Scenario {
+            file: args.scenario.display().to_string(),
+            message:
+                "nothing to sweep: give --grid KEY=V1,V2,... or a sweep file with [[sweep.grid]]"
+                    .into(),
+        });
+    }
+    let metric_choice = args.metric.clone().or(file_metric);
+    let grid = study::sweep_grid(&grids)?;
+    let variants = study::sweep_variants(&scenario, &grid)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::Write {
+        path: args.out.clone(),
+        message: e.to_string(),
+    })?;
+    let pb = progress(variants.len(), "sweep");
+    let results = study::run_all(&variants, false, jobs(args.jobs), &|| pb.inc(1));
+    pb.finish_and_clear();
+    // One failed run is a row; all of them failing is a mistake in the sweep itself (a key
+    // that does not exist, a bad value): say so once.
+    if let Some(Err(first)) = results.first().map(|r| &r.output) {
+        if results.iter().all(|r| r.output.is_err()) {
+            return Err(Error::Simulation(format!(
+                "every run of the sweep failed; the first: {first}"
+            )));
+        }
+    }
+    let keys = study::metric_keys(&results);
+    let metric = match &metric_choice {
+        Some(m) if keys.contains(m) => m.clone(),
+        Some(m) => {
+            return Err(Error::Scenario {
+                file: "--metric".into(),
+                message: format!(
+                    "'{m}' is not a metric of these runs; they have: {}",
+                    keys.join(", ")
+                ),
+            })
+        }
+        None => keys
+            .iter()
+            .find(|k| k.starts_with("ss_max_abs_err"))
+            .or(keys.first())
+            .cloned()
+            .unwrap_or_default(),
+    };
+    AtomicFile::new(&args.out.join("results.csv"))?
+        .write_all(study::sweep_csv(&results).as_bytes())?;
+    let summary = study::sweep_summary(&results, &metric);
+    AtomicFile::new(&args.out.join("summary.md"))?.write_all(summary.as_bytes())?;
+    let axes: Vec<(String, Vec<String>)> = grids
+        .iter()
+        .filter_map(|g| g.split_once('='))
+        .map(|(k, v)| {
+            (
+                k.trim().to_string(),
+                v.split(',')
+                    .map(|s| s.trim().to_string())
+                    .filter(|s| !s.is_empty())
+                    .collect(),
+            )
+        })
+        .collect();
+    let value_of = |r: &study::RunResult, key: &str| -> Option<f64> {
+        r.output
+            .as_ref()
+            .ok()
+            .and_then(|o| study::number(&o.metrics, key))
+    };
+    let mut plots = 0;
+    for key in &keys {
+        let vals: Vec<f64> = results.iter().filter_map(|r| value_of(r, key)).collect();
+        let varies = vals
+            .iter()
+            .any(|v| (v - vals[0]).abs() > 1e-12 * v.abs().max(1.0));
+        if vals.is_empty() || !varies {
+            continue;
+        }
+        let file = args.out.join(format!("{key}.png"));
+        match axes.as_slice() {
+            [(k, xs)] => {
+                let y: Vec<Option<f64>> = results.iter().map(|r| value_of(r, key)).collect();
+                crate::plot::line_plot(&file, key, k, xs, &y, key)?;
+                plots += 1;
+            }
+            [(kx, xs), (ky, ys)] => {
+                let z: Vec<Vec<Option<f64>>> = (0..xs.len())
+                    .map(|i| {
+                        (0..ys.len())
+                            .map(|j| value_of(&results[i * ys.len() + j], key))
+                            .collect()
+                    })
+                    .collect();
+                crate::plot::heat_map(&file, key, kx, xs, ky, ys, &z)?;
+                plots += 1;
+            }
+            _ => {}
+        }
+    }
+    emit(&summary);
+    emit(&format!(
+        "wrote {}/results.csv, summary.md and {plots} plots\n",
+        args.out.display()
+    ));
+    if args.rrd_best > 0 {
+        let mut ranked: Vec<(usize, f64)> = results
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| value_of(r, &metric).map(|v| (i, v)))
+            .collect();
+        ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let best: Vec<study::Variant> = ranked
+            .iter()
+            .take(args.rrd_best)
+            .map(|(i, _)| variants[*i].clone())
+            .collect();
+        let rerun = study::run_all(&best, true, jobs(args.jobs), &|| {});
+        let path = args.out.join("best.rrd");
+        study::write_comparison_rrd(&rerun, "rehabsim/sweep", &path)?;
+        emit(&format!(
+            "recording of the {} best: {}\n",
+            best.len(),
+            path.display()
+        ));
     }
     Ok(())
 }

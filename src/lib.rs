@@ -12,6 +12,7 @@
 //! - [`trace`], [`metrics`], [`record`]: observers of a run and their file writers.
 //! - [`analytic`]: integrators for the papers' models, independent of rapier.
 //! - [`validate`]: analytic models against the physics, robot-generic.
+//! - [`study`], [`plot`]: scenario comparisons, parameter sweeps and their PNG plots.
 //! - [`cli`]: the command line on top.
 #![warn(missing_docs)]
 
@@ -21,9 +22,11 @@ pub mod error;
 pub mod metrics;
 pub mod model;
 pub mod physics;
+pub mod plot;
 pub mod record;
 pub mod robots;
 pub mod scenario;
+pub mod study;
 pub mod trace;
 pub mod validate;
 

@@ -126,6 +126,13 @@ pub enum Layout {
         /// Entity root.
         origin: String,
     },
+    /// A time-series view of an explicit set of entity queries (e.g. across runs).
+    TimeSeriesOf {
+        /// View title.
+        name: String,
+        /// Entity queries, e.g. `/runs/a/plots/error_deg/**`.
+        contents: Vec<String>,
+    },
     /// A text log view.
     TextLog {
         /// View title.

@@ -178,12 +178,53 @@ pub fn log_trace(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(
 
 /// The static parts: series styles, fixed track styles, static geometry.
 fn log_styles(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
+    log_styles_as(rec, trace, prefix, None)
+}
+
+/// Logs `trace` under `prefix` as run `label` number `index` of a comparison: series are
+/// labelled `<label> · <series>` and shaded per run so overlaid runs can be told apart.
+pub fn log_run(
+    rec: &RecordingStream,
+    trace: &Trace,
+    prefix: &str,
+    label: &str,
+    index: usize,
+) -> Result<(), Dyn> {
+    log_styles_as(rec, trace, prefix, Some((label, index)))?;
+    log_samples(rec, trace, prefix, 0..trace.len())
+}
+
+/// Darkens an RGBA colour for run `index` (run 0 unchanged).
+fn shade(color: u32, index: usize) -> u32 {
+    let f = [1.0, 0.55, 1.35, 0.35, 1.6][index % 5];
+    let ch = |shift: u32| -> u32 {
+        let c = ((color >> shift) & 0xff) as f64;
+        let v = if f <= 1.0 {
+            c * f
+        } else {
+            c + (255.0 - c) * (f - 1.0)
+        };
+        (v.round().clamp(0.0, 255.0) as u32) << shift
+    };
+    ch(24) | ch(16) | ch(8) | (color & 0xff)
+}
+
+fn log_styles_as(
+    rec: &RecordingStream,
+    trace: &Trace,
+    prefix: &str,
+    run: Option<(&str, usize)>,
+) -> Result<(), Dyn> {
     for s in &trace.series {
+        let (label, color) = match run {
+            Some((name, i)) => (format!("{name} · {}", s.label), shade(s.color, i)),
+            None => (s.label.clone(), s.color),
+        };
         rec.log_static(
             prefixed(prefix, &s.path),
             &SeriesLines::new()
-                .with_colors([Color::from_u32(s.color)])
-                .with_names([s.label.clone()])
+                .with_colors([Color::from_u32(color)])
+                .with_names([label])
                 .with_widths([1.5f32]),
         )?;
     }
@@ -289,7 +330,8 @@ fn log_samples(
     Ok(())
 }
 
-fn log_blueprint(rec: &RecordingStream, layout: &Layout) -> Result<(), Dyn> {
+/// Sends `layout` as the recording's default blueprint.
+pub fn log_blueprint(rec: &RecordingStream, layout: &Layout) -> Result<(), Dyn> {
     Blueprint::new(container(layout))
         .with_time_panel(
             TimePanel::new()
@@ -326,6 +368,9 @@ pub fn container(layout: &Layout) -> ContainerLike {
                     .into()
             }
         }
+        Layout::TimeSeriesOf { name, contents } => TimeSeriesView::new(name.clone())
+            .with_contents(contents.iter().map(String::as_str))
+            .into(),
         Layout::TimeSeries { name, origin } => TimeSeriesView::new(name.clone())
             .with_origin(origin.as_str())
             .into(),

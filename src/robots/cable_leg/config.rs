@@ -243,12 +243,21 @@ pub struct SensorSection {
 pub struct MetricsSection {
     /// Start of the steady-state window, s (default 2: one full cycle of the path).
     pub steady_state_from_s: f64,
+    /// A run whose steady-state error stays above this does not reach its reference, deg
+    /// (default 2).
+    pub reach_tolerance_deg: f64,
+    /// A run whose error changes sign more often than this per period of the path oscillates
+    /// by itself (a tracking error of a periodic path crosses zero a few times per period),
+    /// (default 8).
+    pub oscillation_crossings_per_period: f64,
 }
 
 impl Default for MetricsSection {
     fn default() -> Self {
         Self {
             steady_state_from_s: 2.0,
+            reach_tolerance_deg: 2.0,
+            oscillation_crossings_per_period: 8.0,
         }
     }
 }

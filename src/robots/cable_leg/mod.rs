@@ -681,6 +681,8 @@ impl Noise {
 /// Metrics gathered while the run goes.
 struct Accumulator {
     ss_from: f64,
+    sign: [i8; 3],
+    crossings: [u64; 3],
     max_ss: [f64; 3],
     max_ss_rate: [f64; 3],
     max_all: [f64; 3],
@@ -702,6 +704,8 @@ impl Accumulator {
     fn new(setup: &Setup) -> Self {
         Self {
             ss_from: setup.file.metrics.steady_state_from_s,
+            sign: [0; 3],
+            crossings: [0; 3],
             max_ss: [0.0; 3],
             max_ss_rate: [0.0; 3],
             max_all: [0.0; 3],
@@ -728,6 +732,21 @@ impl Accumulator {
             let a = e[i].to_degrees().abs();
             self.max_all[i] = self.max_all[i].max(a);
             if t >= self.ss_from - 1e-12 {
+                // Sign changes of the error, with a 1e-3 deg dead band against numerical noise.
+                let d = e[i].to_degrees();
+                let s = if d > 1e-3 {
+                    1
+                } else if d < -1e-3 {
+                    -1
+                } else {
+                    0
+                };
+                if s != 0 {
+                    if self.sign[i] != 0 && s != self.sign[i] {
+                        self.crossings[i] += 1;
+                    }
+                    self.sign[i] = s;
+                }
                 self.max_ss[i] = self.max_ss[i].max(a);
                 self.max_ss_rate[i] = self.max_ss_rate[i].max(ev[i].to_degrees().abs());
                 self.sum_sq[i] += a * a;
@@ -816,6 +835,23 @@ impl Accumulator {
                 self.patient_abs / total
             } else {
                 0.0
+            },
+        );
+        let cfg = &setup.file.metrics;
+        let periods = ((setup.total_steps as f64 * setup.physics.dt_s - self.ss_from)
+            / setup.file.trajectory.period_s)
+            .max(1e-9);
+        let per_period = self.crossings.iter().copied().max().unwrap_or(0) as f64 / periods;
+        m.number("error_crossings_per_period", per_period);
+        let worst = self.max_ss.iter().copied().fold(0.0, f64::max);
+        m.text(
+            "classification",
+            if per_period > cfg.oscillation_crossings_per_period {
+                "oscillating"
+            } else if worst > cfg.reach_tolerance_deg {
+                "not_reaching"
+            } else {
+                "stable"
             },
         );
         m.number("steady_state_from_s", self.ss_from);

@@ -1,0 +1,199 @@
+//! PNG plots of sweeps (plotters, bitmap backend). Text is drawn with DejaVu Sans, shipped in
+//! `assets/` (see `assets/DejaVuSans.LICENSE`), so that plots need no system fonts.
+
+use crate::error::{Error, Result};
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters::style::FontStyle;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        let bytes: &'static [u8] = include_bytes!("../assets/DejaVuSans.ttf");
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
+    });
+}
+
+fn write_png(
+    path: &Path,
+    draw: impl FnOnce(&Path) -> std::result::Result<(), String>,
+) -> Result<()> {
+    register_font();
+    let parent = path.parent().unwrap_or(Path::new("."));
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "plot".into());
+    // plotters picks the encoder from the extension, so the partial file keeps `.png`.
+    let partial = parent.join(format!("{stem}.partial.png"));
+    let result =
+        draw(&partial).and_then(|_| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&partial);
+    }
+    result.map_err(|message| Error::Write {
+        path: path.to_path_buf(),
+        message,
+    })
+}
+
+/// A line plot of `y` against the swept values `x` (labels kept as given).
+pub fn line_plot(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    x: &[String],
+    y: &[Option<f64>],
+    y_label: &str,
+) -> Result<()> {
+    let xs: Vec<f64> = match x
+        .iter()
+        .map(|s| s.parse::<f64>())
+        .collect::<std::result::Result<Vec<_>, _>>()
+    {
+        Ok(v) => v,
+        Err(_) => (0..x.len()).map(|i| i as f64).collect(),
+    };
+    let pts: Vec<(f64, f64)> = xs
+        .iter()
+        .zip(y)
+        .filter_map(|(a, b)| b.filter(|v| v.is_finite()).map(|b| (*a, b)))
+        .collect();
+    write_png(path, |p| {
+        let root = BitMapBackend::new(p, (800, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (x0, x1) = bounds(pts.iter().map(|p| p.0));
+        let (y0, y1) = bounds(pts.iter().map(|p| p.1));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
+            .map_err(|e| e.to_string())?;
+        chart
+            .draw_series(
+                pts.iter()
+                    .map(|&(a, b)| Circle::new((a, b), 4, BLUE.filled())),
+            )
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    })
+}
+
+/// A heat map of `z[i][j]` over swept values `x[i]` (columns) and `y[j]` (rows), each cell
+/// labelled with its value.
+#[allow(clippy::too_many_arguments)]
+pub fn heat_map(
+    path: &Path,
+    title: &str,
+    x_label: &str,
+    x: &[String],
+    y_label: &str,
+    y: &[String],
+    z: &[Vec<Option<f64>>],
+) -> Result<()> {
+    let finite: Vec<f64> = z
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
+    let (lo, hi) = bounds(finite.iter().copied());
+    write_png(path, |p| {
+        let root = BitMapBackend::new(p, (800, 600)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (nx, ny) = (x.len(), y.len());
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(
+                (0..nx.saturating_sub(1)).into_segmented(),
+                (0..ny.saturating_sub(1)).into_segmented(),
+            )
+            .map_err(|e| e.to_string())?;
+        let label = |names: &[String], v: &SegmentValue<usize>| match v {
+            SegmentValue::CenterOf(i) => names.get(*i).cloned().unwrap_or_default(),
+            _ => String::new(),
+        };
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_labels(nx + 1)
+            .y_labels(ny + 1)
+            .x_label_formatter(&|v| label(x, v))
+            .y_label_formatter(&|v| label(y, v))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, col) in z.iter().enumerate() {
+            for (j, v) in col.iter().enumerate() {
+                let (color, text) = match v {
+                    Some(v) if v.is_finite() => {
+                        let u = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                        (ViridisRGB::get_color(u), crate::metrics::fmt(*v))
+                    }
+                    _ => (RGBColor(200, 200, 200), "failed".into()),
+                };
+                let (e0, e1) = (SegmentValue::Exact(i), SegmentValue::Exact(j));
+                let (f0, f1) = (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1));
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(e0, e1), (f0, f1)],
+                        color.filled(),
+                    )))
+                    .map_err(|e| e.to_string())?;
+                let label_color = if v.is_some_and(|v| hi > lo && (v - lo) / (hi - lo) > 0.6) {
+                    BLACK
+                } else {
+                    WHITE
+                };
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        text,
+                        (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
+                        ("sans-serif", 15)
+                            .into_font()
+                            .color(&label_color)
+                            .pos(Pos::new(HPos::Center, VPos::Center)),
+                    )))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        root.present().map_err(|e| e.to_string())
+    })
+}
+
+fn bounds(v: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for x in v {
+        lo = lo.min(x);
+        hi = hi.max(x);
+    }
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo < 1e-12 {
+        return (lo - 0.5, hi + 0.5);
+    }
+    let pad = 0.05 * (hi - lo);
+    (lo - pad, hi + pad)
+}
