@@ -316,7 +316,11 @@ impl World {
     /// World position of a frame, m.
     pub fn frame_position(&self, frame: usize) -> [f64; 2] {
         let (link, p) = self.frames[frame];
-        self.link_pose(link).transform_point(p)
+        // rapier's pose holds the rotation as (cos, sin): no angle round trip.
+        let w = self.physics.bodies[self.bodies[link]]
+            .position()
+            .transform_point(v(p));
+        [w.x, w.y]
     }
 
     /// World linear velocity of a body point given in its link frame, m/s.
