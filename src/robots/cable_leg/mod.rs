@@ -17,9 +17,11 @@
 //! damping, from the URDF.
 //!
 //! # The active-assistive reference
-//! Appendix B needs the cable torques of a passive run. An active-assistive scenario first runs
-//! itself in passive mode (same model, controller and seed, nothing recorded) and records
-//! τ_d(k) = B f at every control step; then the patient of Appendix B follows that record.
+//! Appendix B needs the cable torques of a passive run. An active-assistive scenario runs itself
+//! in passive mode too (same model, controller and seed, nothing recorded), on a second thread
+//! in lockstep: it streams τ_d(k) = B f of every control step to the patient of Appendix B, who
+//! needs τ_d(k) and τ_d(k − 1) only. The results are those of running the two one after the
+//! other; the wall time is that of one run on a 2-core machine.
 
 pub mod config;
 pub mod controller;
@@ -331,8 +333,7 @@ impl Setup {
         let out = match self.file.patient.mode {
             Mode::Passive => self.simulate(None, keep_trace, sink)?,
             Mode::ActiveAssistive => {
-                let reference = self.simulate(None, false, None)?.cable_torques;
-                self.simulate(Some(reference), keep_trace, sink)?
+                self.with_streamed_reference(|r| self.simulate(Some(r), keep_trace, sink))?
             }
         };
         Ok(RunOutput {
@@ -354,23 +355,57 @@ impl Setup {
     /// Runs the scenario and returns its inputs per control step: the cable tensions and the
     /// patient's torques (for replaying them open loop).
     pub fn record_inputs(&self) -> Result<RecordedInputs> {
-        let reference = match self.file.patient.mode {
-            Mode::Passive => None,
-            Mode::ActiveAssistive => Some(self.simulate(None, false, None)?.cable_torques),
+        let out = match self.file.patient.mode {
+            Mode::Passive => self.simulate(None, false, None)?,
+            Mode::ActiveAssistive => {
+                self.with_streamed_reference(|r| self.simulate(Some(r), false, None))?
+            }
         };
-        let out = self.simulate(reference, false, None)?;
         Ok(RecordedInputs {
             forces_n: out.forces,
             patient_nm: out.patient,
         })
     }
 
+    /// Runs `main` with the passive reference of this scenario streamed to it: the passive run
+    /// goes on another thread, one control step at a time, so the two runs overlap on two cores
+    /// (the patient at step k needs the reference at k and k − 1 only).
+    fn with_streamed_reference(
+        &self,
+        main: impl FnOnce(patient::Reference) -> Result<SimOut>,
+    ) -> Result<SimOut> {
+        std::thread::scope(|scope| {
+            let (tx, rx) = std::sync::mpsc::channel();
+            let passive = scope.spawn(move || self.simulate_feeding(None, false, None, Some(tx)));
+            let out = main(patient::Reference::streamed(rx));
+            match passive.join() {
+                Ok(Ok(_)) => out,
+                Ok(Err(e)) => Err(e),
+                Err(_) => Err(Error::Simulation(
+                    "the passive reference run panicked".into(),
+                )),
+            }
+        })
+    }
+
     /// One simulation. `reference`: the passive run's cable torques (active-assistive mode).
     fn simulate(
         &self,
-        reference: Option<Vec<[f64; 2]>>,
+        reference: Option<patient::Reference>,
+        keep_trace: bool,
+        sink: Option<&mut dyn TraceSink>,
+    ) -> Result<SimOut> {
+        self.simulate_feeding(reference, keep_trace, sink, None)
+    }
+
+    /// One simulation that also sends its cable torques, control step by control step, to
+    /// `feed` (a passive reference for an active-assistive run).
+    fn simulate_feeding(
+        &self,
+        reference: Option<patient::Reference>,
         keep_trace: bool,
         mut sink: Option<&mut dyn TraceSink>,
+        feed: Option<std::sync::mpsc::Sender<[f64; 2]>>,
     ) -> Result<SimOut> {
         let mut world = World::new(&self.model, &self.physics)?;
         let init = &self.file.initial;
@@ -428,7 +463,6 @@ impl Setup {
         let mut forces = f0;
         let mut tau_p = [0.0; 2];
         let mut previous_case = None;
-        let mut cable_torques = Vec::new();
         let mut forces_log = Vec::new();
         let mut patient_log = Vec::new();
         for step in 0..self.total_steps {
@@ -475,7 +509,10 @@ impl Setup {
                     net.x + noise.draw(noise.torque),
                     net.y + noise.draw(noise.torque),
                 ]);
-                cable_torques.push([q_cable.x, q_cable.y]);
+                if let Some(feed) = &feed {
+                    // A closed receiver means the main run stopped; it reports why.
+                    let _ = feed.send([q_cable.x, q_cable.y]);
+                }
                 forces_log.push(forces);
                 patient_log.push(tau_p);
                 acc.control_step(t, &before, &cmd, &q_cable, &tau_p);
@@ -533,7 +570,6 @@ impl Setup {
             physics_steps: world.steps(),
             metrics,
             trace: rec.map(|r| r.trace).unwrap_or_default(),
-            cable_torques,
             forces: forces_log,
             patient: patient_log,
         })
@@ -554,7 +590,6 @@ struct SimOut {
     physics_steps: u64,
     metrics: Metrics,
     trace: Trace,
-    cable_torques: Vec<[f64; 2]>,
     forces: Vec<[f64; 4]>,
     patient: Vec<[f64; 2]>,
 }

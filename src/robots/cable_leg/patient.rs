@@ -23,18 +23,60 @@ pub struct EffortModel {
     pub rate_max_nm_per_s: [f64; 2],
 }
 
+/// τ_d(k), the passive run's cable torques per control step: recorded, or streamed from a run
+/// going on at the same time.
+pub struct Reference {
+    known: Vec<[f64; 2]>,
+    feed: Option<std::sync::mpsc::Receiver<[f64; 2]>>,
+}
+
+impl Reference {
+    /// A recorded reference.
+    pub fn recorded(values: Vec<[f64; 2]>) -> Self {
+        Self {
+            known: values,
+            feed: None,
+        }
+    }
+
+    /// A reference arriving over `feed`, one control step at a time.
+    pub fn streamed(feed: std::sync::mpsc::Receiver<[f64; 2]>) -> Self {
+        Self {
+            known: Vec::new(),
+            feed: Some(feed),
+        }
+    }
+
+    /// τ_d(i); past the end of the reference, its last value.
+    pub fn at(&mut self, i: usize) -> [f64; 2] {
+        while self.known.len() <= i {
+            match self.feed.as_ref().map(|f| f.recv()) {
+                Some(Ok(v)) => self.known.push(v),
+                _ => {
+                    self.feed = None;
+                    break;
+                }
+            }
+        }
+        self.known
+            .get(i.min(self.known.len().saturating_sub(1)))
+            .copied()
+            .unwrap_or([0.0; 2])
+    }
+}
+
 /// The active-assistive patient: a state machine over control steps.
 pub struct AssistivePatient {
     model: EffortModel,
     /// τ_d(k): the passive run's cable torques at each control step.
-    reference: Vec<[f64; 2]>,
+    reference: Reference,
     previous: [f64; 2],
     rng: ChaCha8Rng,
 }
 
 impl AssistivePatient {
     /// A patient following `reference` (one entry per control step of the passive run).
-    pub fn new(model: EffortModel, reference: Vec<[f64; 2]>, rng: ChaCha8Rng) -> Self {
+    pub fn new(model: EffortModel, reference: Reference, rng: ChaCha8Rng) -> Self {
         Self {
             model,
             reference,
@@ -45,14 +87,12 @@ impl AssistivePatient {
 
     /// τ_p(k) for control step `k` with control period `period_s` (B-2, B-4).
     pub fn torque(&mut self, k: usize, period_s: f64) -> [f64; 2] {
-        let at = |i: usize| -> [f64; 2] {
-            self.reference
-                .get(i.min(self.reference.len().saturating_sub(1)))
-                .copied()
-                .unwrap_or([0.0; 2])
+        let now = self.reference.at(k);
+        let before = if k == 0 {
+            now
+        } else {
+            self.reference.at(k - 1)
         };
-        let now = at(k);
-        let before = if k == 0 { now } else { at(k - 1) };
         let m = self.model;
         let mut out = [0.0; 2];
         for j in 0..2 {
@@ -92,7 +132,11 @@ mod tests {
             fraction_max: 0.6,
             rate_max_nm_per_s: [800.0, 500.0],
         };
-        let mut p = AssistivePatient::new(model, reference.clone(), ChaCha8Rng::seed_from_u64(3));
+        let mut p = AssistivePatient::new(
+            model,
+            Reference::recorded(reference.clone()),
+            ChaCha8Rng::seed_from_u64(3),
+        );
         for (k, r) in reference.iter().enumerate() {
             let tau = p.torque(k, 0.01);
             for j in 0..2 {
