@@ -111,6 +111,7 @@ fn emit(text: &str) {
 /// Entry point of the binary: parses arguments, runs, prints errors once, sets the exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    crate::interrupt::install();
     let result = match cli.command {
         Command::Run(args) => run(&args),
         Command::Validate(args) => validate(&args),
@@ -157,14 +158,18 @@ pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool)
 
 /// The JSON report of a run.
 pub fn json_report(t: &Timed) -> serde_json::Value {
-    serde_json::json!({
+    let mut v = serde_json::json!({
         "scenario": t.output.scenario,
         "robot": t.output.robot,
         "sim_time_s": t.output.sim_time_s,
         "wall_time_s": t.wall_time_s,
         "physics_steps": t.output.physics_steps,
         "metrics": t.output.metrics.to_json(),
-    })
+    });
+    if let (Some(why), Some(map)) = (&t.output.incomplete, v.as_object_mut()) {
+        map.insert("incomplete".into(), serde_json::Value::String(why.clone()));
+    }
+    v
 }
 
 fn run(args: &RunArgs) -> Result<()> {
@@ -196,9 +201,18 @@ fn run(args: &RunArgs) -> Result<()> {
         AtomicFile::new(p)?.write_all(text.as_bytes())?;
     }
     if let Some(p) = &args.csv {
-        record::csv::write_csv(&timed.output.trace, p)?;
+        let mut text = record::csv::to_csv(&timed.output.trace);
+        if let Some(why) = &timed.output.incomplete {
+            text.push_str(&format!("# INCOMPLETE: {why}\n"));
+        }
+        AtomicFile::new(p)?.write_all(text.as_bytes())?;
     }
-    Ok(())
+    match &timed.output.incomplete {
+        Some(why) => Err(Error::Simulation(format!(
+            "the run stopped early ({why}); what it recorded is kept and marked incomplete"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// The metrics as a Markdown table, with the published figures beside them.

@@ -19,6 +19,7 @@
 pub mod analytic;
 pub mod cli;
 pub mod error;
+pub mod interrupt;
 pub mod metrics;
 pub mod model;
 pub mod physics;

@@ -39,6 +39,8 @@ pub struct PhysicsSection {
     pub solver_iterations: usize,
     /// Gravity along URDF −z, m/s² (default 9.81).
     pub gravity_mps2: f64,
+    /// A joint faster than this is a diverged run: it stops with an error, rad/s (default 100).
+    pub max_joint_speed_radps: f64,
 }
 
 impl Default for PhysicsSection {
@@ -47,6 +49,7 @@ impl Default for PhysicsSection {
             dt_s: 1e-3,
             solver_iterations: 4,
             gravity_mps2: 9.81,
+            max_joint_speed_radps: 100.0,
         }
     }
 }
@@ -174,6 +177,12 @@ impl Scenario {
         }
         if !physics.gravity_mps2.is_finite() {
             return Err(self.error("physics.gravity_mps2 must be finite"));
+        }
+        if !(physics.max_joint_speed_radps > 0.0) {
+            return Err(self.error(format!(
+                "physics.max_joint_speed_radps must be positive, got {}",
+                physics.max_joint_speed_radps
+            )));
         }
         Ok(())
     }

@@ -166,7 +166,12 @@ pub fn run_all(
     tick: &(dyn Fn() + Sync),
 ) -> Vec<RunResult> {
     let run = |v: &Variant| {
-        let output = robots::simulate(&v.scenario, keep_trace).map_err(|e| e.to_string());
+        let output = robots::simulate(&v.scenario, keep_trace)
+            .map_err(|e| e.to_string())
+            .and_then(|o| match &o.incomplete {
+                Some(why) => Err(format!("the run stopped early: {why}")),
+                None => Ok(o),
+            });
         tick();
         RunResult {
             name: v.name.clone(),

@@ -26,6 +26,8 @@ pub struct RunOutput {
     pub reference: Vec<(String, f64)>,
     /// The recorded signals.
     pub trace: Trace,
+    /// Why the run stopped before its end (divergence, Ctrl-C); `None` when it completed.
+    pub incomplete: Option<String>,
 }
 
 /// Names of the robots this build knows.

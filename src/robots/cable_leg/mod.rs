@@ -86,6 +86,12 @@ pub struct Setup {
 
 const TOL: f64 = 1e-9;
 
+/// Memory a recorded control step holds (46 series, 26 points, 8 styles), bytes; measured
+/// from the trace's vectors.
+const TRACE_BYTES_PER_SAMPLE: f64 = 900.0;
+/// The most memory a recording may hold, bytes.
+const TRACE_MEMORY_LIMIT_BYTES: f64 = 4e9;
+
 impl Setup {
     /// Loads the URDF and checks every setting.
     pub fn new(scenario: &Scenario) -> Result<Self> {
@@ -330,6 +336,17 @@ impl Setup {
     /// Runs the scenario (and, in active-assistive mode, its passive reference first), keeping
     /// the trace when `keep_trace` or a `sink` is given; the sink gets it in blocks as it grows.
     pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
+        if keep_trace || sink.is_some() {
+            let samples = self.total_steps / self.steps_per_control + 1;
+            let bytes = samples as f64 * TRACE_BYTES_PER_SAMPLE;
+            if bytes > TRACE_MEMORY_LIMIT_BYTES {
+                return Err(Error::Simulation(format!(
+                    "recording {samples} control steps would hold about {:.1} GB in memory (limit {:.0} GB): shorten scenario.duration_s, lengthen controller.period_s, or run without a recording (--no-rrd)",
+                    bytes / 1e9,
+                    TRACE_MEMORY_LIMIT_BYTES / 1e9
+                )));
+            }
+        }
         let out = match self.file.patient.mode {
             Mode::Passive => self.simulate(None, keep_trace, sink)?,
             Mode::ActiveAssistive => {
@@ -349,6 +366,7 @@ impl Setup {
                 .map(|(k, v)| (k.clone(), *v))
                 .collect(),
             trace: out.trace,
+            incomplete: out.incomplete,
         })
     }
 
@@ -465,14 +483,23 @@ impl Setup {
         let mut previous_case = None;
         let mut forces_log = Vec::new();
         let mut patient_log = Vec::new();
+        let mut incomplete = None;
+        let speed_bound = self.file.physics.max_joint_speed_radps;
+        let mut steps_run = 0;
         for step in 0..self.total_steps {
             let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
-            if !(q.iter().chain(qd.iter()).all(|x| x.is_finite())) {
-                return Err(Error::Simulation(format!(
-                    "non-finite joint state at t = {:.4} s",
-                    step as f64 * dt
-                )));
+            if let Some(why) = divergence(&q, &qd, speed_bound) {
+                incomplete = Some(format!("diverged at t = {:.4} s: {why}", step as f64 * dt));
+                break;
             }
+            if step % self.steps_per_control == 0 && crate::interrupt::requested() {
+                incomplete = Some(format!(
+                    "interrupted (Ctrl-C) at t = {:.4} s",
+                    step as f64 * dt
+                ));
+                break;
+            }
+            steps_run = step + 1;
             let tau_m = resistive
                 .as_ref()
                 .map(|r| r.torques(&q, &qd))
@@ -564,9 +591,18 @@ impl Setup {
             let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
             acc.physics_step((step + 1) as f64 * dt, &q, &qd, &path);
         }
+        if let (Some(why), Some(rec)) = (&incomplete, rec.as_mut()) {
+            let t = steps_run as f64 * dt;
+            rec.trace.event(
+                t,
+                steps_run as i64,
+                format!("INCOMPLETE: the run stopped early, {why}"),
+            );
+        }
         let metrics = acc.finish(self);
         Ok(SimOut {
-            sim_time_s: self.total_steps as f64 * dt,
+            incomplete,
+            sim_time_s: steps_run as f64 * dt,
             physics_steps: world.steps(),
             metrics,
             trace: rec.map(|r| r.trace).unwrap_or_default(),
@@ -586,12 +622,30 @@ pub struct RecordedInputs {
 }
 
 struct SimOut {
+    incomplete: Option<String>,
     sim_time_s: f64,
     physics_steps: u64,
     metrics: Metrics,
     trace: Trace,
     forces: Vec<[f64; 4]>,
     patient: Vec<[f64; 2]>,
+}
+
+/// Why a joint state is a diverged one, if it is.
+fn divergence(q: &[f64; 2], qd: &[f64; 2], max_speed: f64) -> Option<String> {
+    let names = ["hip", "knee"];
+    for j in 0..2 {
+        if !q[j].is_finite() {
+            return Some(format!("{} angle = {}", names[j], q[j]));
+        }
+        if !qd[j].is_finite() || qd[j].abs() > max_speed {
+            return Some(format!(
+                "{} speed = {} rad/s (bound physics.max_joint_speed_radps = {max_speed})",
+                names[j], qd[j]
+            ));
+        }
+    }
+    None
 }
 
 fn switch_text(from: controller::Case, to: controller::Case, t: f64) -> String {

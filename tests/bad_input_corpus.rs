@@ -1,0 +1,90 @@
+//! The bad-input corpus: every file under `tests/bad_inputs/` (URDF and scenario) with the error
+//! it must produce, listed in `tests/bad_inputs/expected.toml`. Each runs through the real
+//! binary: a non-zero exit, one `error:` line naming what is wrong, no panic, no output left.
+
+mod common;
+
+use serde::Deserialize;
+use std::process::Command;
+
+#[derive(Deserialize)]
+struct Expected {
+    case: Vec<Case>,
+}
+
+#[derive(Deserialize)]
+struct Case {
+    file: String,
+    why: String,
+    expect: Vec<String>,
+}
+
+#[test]
+fn every_bad_input_gets_its_error() {
+    let dir = common::repo("tests/bad_inputs");
+    let expected: Expected =
+        toml::from_str(&std::fs::read_to_string(dir.join("expected.toml")).unwrap()).unwrap();
+    assert!(
+        expected.case.len() >= 30,
+        "the corpus has {} cases",
+        expected.case.len()
+    );
+    // Every file of the corpus is listed, and every listed file exists.
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().to_string()))
+        .filter(|n| n != "expected.toml")
+        .collect();
+    files.sort();
+    let mut listed: Vec<String> = expected.case.iter().map(|c| c.file.clone()).collect();
+    listed.sort();
+    assert_eq!(files, listed);
+
+    let out = tempfile::tempdir().unwrap();
+    let mut failures = Vec::new();
+    for case in &expected.case {
+        let path = dir.join(&case.file);
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_rehabsim"));
+        cmd.current_dir(out.path()).arg("run");
+        if case.file.ends_with(".urdf") {
+            cmd.arg(common::repo("scenarios/cable_leg_passive.toml"))
+                .arg("--set")
+                .arg(format!("model.urdf=\"{}\"", path.display()));
+        } else {
+            cmd.arg(&path);
+        }
+        cmd.args(["--rrd", "out.rrd", "--json", "out.json", "--csv", "out.csv"]);
+        let o = cmd.output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+        let errors = stderr.lines().filter(|l| l.starts_with("error:")).count();
+        let missing: Vec<&String> = case
+            .expect
+            .iter()
+            .filter(|e| !stderr.contains(e.as_str()))
+            .collect();
+        let leftovers: Vec<String> = std::fs::read_dir(out.path())
+            .unwrap()
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().to_string()))
+            .collect();
+        if o.status.success()
+            || stderr.contains("panicked")
+            || errors != 1
+            || !missing.is_empty()
+            || !leftovers.is_empty()
+        {
+            failures.push(format!(
+                "{} ({}): exit {:?}, missing {missing:?}, left {leftovers:?}\n{stderr}",
+                case.file,
+                case.why,
+                o.status.code()
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases failed:\n{}",
+        failures.len(),
+        expected.case.len(),
+        failures.join("\n")
+    );
+}
