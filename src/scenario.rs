@@ -178,7 +178,7 @@ impl Scenario {
         if !physics.gravity_mps2.is_finite() {
             return Err(self.error("physics.gravity_mps2 must be finite"));
         }
-        if !(physics.max_joint_speed_radps > 0.0) {
+        if physics.max_joint_speed_radps.is_nan() || physics.max_joint_speed_radps <= 0.0 {
             return Err(self.error(format!(
                 "physics.max_joint_speed_radps must be positive, got {}",
                 physics.max_joint_speed_radps
