@@ -47,7 +47,7 @@ fn a_divergence_stops_the_run_and_keeps_what_it_recorded_marked_incomplete() {
 #[test]
 fn ctrl_c_midway_leaves_no_output_that_looks_complete() {
     let dir = tempfile::tempdir().unwrap();
-    let mut child = rehabsim()
+    let child = rehabsim()
         .current_dir(dir.path())
         .arg("run")
         .arg(common::repo("scenarios/cable_leg_passive.toml"))
