@@ -95,6 +95,9 @@ pub struct Scenario {
     pub text: String,
     /// `[scenario]`.
     pub meta: Meta,
+    /// Whether `--set` overrides were applied (then the text is re-serialised and line numbers
+    /// would not be the file's).
+    pub overridden: bool,
 }
 
 impl Scenario {
@@ -138,6 +141,7 @@ impl Scenario {
             dir: dir.to_path_buf(),
             text,
             meta,
+            overridden: !overrides.is_empty(),
         })
     }
 
@@ -154,6 +158,62 @@ impl Scenario {
         }
     }
 
+    /// An error about the value of `key` (`table.key` or `array[i].key`), with its line and
+    /// column in the file when it is written there.
+    pub fn error_at(&self, key: &str, message: impl Into<String>) -> Error {
+        let message = message.into();
+        match self.locate(key) {
+            Some((line, column)) => self.error(format!("line {line}, column {column}: {message}")),
+            None if self.overridden => self.error(format!("{message} (after --set overrides)")),
+            None => self.error(message),
+        }
+    }
+
+    /// Line and column (1-based) where `key` is written: `table.key`, `table[i].key` (the i-th
+    /// `[[table]]`), or `table` for a table header.
+    pub fn locate(&self, key: &str) -> Option<(usize, usize)> {
+        if self.overridden {
+            return None;
+        }
+        let (table, leaf) = match key.rsplit_once('.') {
+            Some((t, l)) => (t, Some(l)),
+            None => (key, None),
+        };
+        let (name, index) = match table.split_once('[') {
+            Some((n, rest)) => (n, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (table, None),
+        };
+        let header = match index {
+            Some(_) => format!("[[{name}]]"),
+            None => format!("[{name}]"),
+        };
+        let lines: Vec<&str> = self.text.lines().collect();
+        let mut seen = 0usize;
+        let start = lines.iter().position(|l| {
+            let hit = l.trim_start().starts_with(&header);
+            if hit && index.is_some_and(|i| seen < i) {
+                seen += 1;
+                return false;
+            }
+            hit
+        })?;
+        let Some(leaf) = leaf else {
+            return Some((start + 1, lines[start].find('[').unwrap_or(0) + 1));
+        };
+        for (n, l) in lines.iter().enumerate().skip(start + 1) {
+            let t = l.trim_start();
+            if t.starts_with('[') {
+                break;
+            }
+            if let Some(rest) = t.strip_prefix(leaf) {
+                if rest.trim_start().starts_with('=') {
+                    return Some((n + 1, l.len() - t.len() + 1));
+                }
+            }
+        }
+        Some((start + 1, 1))
+    }
+
     /// Resolves a path written in the scenario.
     pub fn resolve(&self, path: &str) -> PathBuf {
         let p = Path::new(path);
@@ -167,22 +227,34 @@ impl Scenario {
     /// Checks the shared physics section.
     pub fn check_physics(&self, physics: &PhysicsSection) -> Result<()> {
         if !(physics.dt_s.is_finite() && physics.dt_s > 0.0) {
-            return Err(self.error(format!(
-                "physics.dt_s must be a positive step in seconds, got {}",
-                physics.dt_s
-            )));
+            return Err(self.error_at(
+                "physics.dt_s",
+                format!(
+                    "physics.dt_s must be a positive step in seconds, got {}",
+                    physics.dt_s
+                ),
+            ));
         }
         if physics.solver_iterations == 0 {
-            return Err(self.error("physics.solver_iterations must be at least 1"));
+            return Err(self.error_at(
+                "physics.solver_iterations",
+                "physics.solver_iterations must be at least 1",
+            ));
         }
         if !physics.gravity_mps2.is_finite() {
-            return Err(self.error("physics.gravity_mps2 must be finite"));
+            return Err(self.error_at(
+                "physics.gravity_mps2",
+                "physics.gravity_mps2 must be finite",
+            ));
         }
         if physics.max_joint_speed_radps.is_nan() || physics.max_joint_speed_radps <= 0.0 {
-            return Err(self.error(format!(
-                "physics.max_joint_speed_radps must be positive, got {}",
-                physics.max_joint_speed_radps
-            )));
+            return Err(self.error_at(
+                "physics.max_joint_speed_radps",
+                format!(
+                    "physics.max_joint_speed_radps must be positive, got {}",
+                    physics.max_joint_speed_radps
+                ),
+            ));
         }
         Ok(())
     }

@@ -98,36 +98,49 @@ impl Setup {
         let file: CableLegFile = scenario.parse()?;
         scenario.check_physics(&file.physics)?;
         let bad = |m: String| scenario.error(m);
+        let bad_at = |key: &str, m: String| scenario.error_at(key, m);
         let model = crate::model::urdf::load_file(&scenario.resolve(&file.model.urdf))?;
         let physics = file.physics.settings();
 
         // Control period: a whole number of physics steps.
         let c = &file.controller;
         if !(c.period_s.is_finite() && c.period_s > 0.0) {
-            return Err(bad(format!(
-                "controller.period_s must be a positive number of seconds, got {}",
-                c.period_s
-            )));
+            return Err(bad_at(
+                "controller.period_s",
+                format!(
+                    "controller.period_s must be a positive number of seconds, got {}",
+                    c.period_s
+                ),
+            ));
         }
         let ratio = c.period_s / physics.dt_s;
         if (ratio - ratio.round()).abs() > 1e-6 || ratio.round() < 1.0 {
-            return Err(bad(format!(
-                "controller.period_s = {} must be a whole multiple of physics.dt_s = {}",
-                c.period_s, physics.dt_s
-            )));
+            return Err(bad_at(
+                "controller.period_s",
+                format!(
+                    "controller.period_s = {} must be a whole multiple of physics.dt_s = {}",
+                    c.period_s, physics.dt_s
+                ),
+            ));
         }
         for (key, v) in [("md", c.md.get()), ("cd", c.cd.get()), ("kd", c.kd.get())] {
             if v.iter().any(|x| !x.is_finite() || *x <= 0.0) {
-                return Err(bad(format!(
+                return Err(bad_at(
+                    &format!("controller.{key}"),
+                    format!(
                     "controller.{key} must be positive (a positive-definite diagonal), got {v:?}"
-                )));
+                ),
+                ));
             }
         }
         if !(c.estimate_tolerance.is_finite() && (0.0..0.5).contains(&c.estimate_tolerance)) {
-            return Err(bad(format!(
-                "controller.estimate_tolerance must be a fraction in [0, 0.5), got {}",
-                c.estimate_tolerance
-            )));
+            return Err(bad_at(
+                "controller.estimate_tolerance",
+                format!(
+                    "controller.estimate_tolerance must be a fraction in [0, 0.5), got {}",
+                    c.estimate_tolerance
+                ),
+            ));
         }
         let steps_per_control = ratio.round() as u64;
         let total_steps = (scenario.meta.duration_s / physics.dt_s).round() as u64;
@@ -161,10 +174,13 @@ impl Setup {
 
         // Cables.
         if file.cables.len() != 4 {
-            return Err(bad(format!(
-                "expected 4 [[cables]] (two on the thigh, then two on the shank), got {}",
-                file.cables.len()
-            )));
+            return Err(bad_at(
+                "cables",
+                format!(
+                    "expected 4 [[cables]] (two on the thigh, then two on the shank), got {}",
+                    file.cables.len()
+                ),
+            ));
         }
         let mut cables = Vec::new();
         let mut limits = [CableLimits {
@@ -176,7 +192,7 @@ impl Setup {
             let key = format!("cables[{i}] ('{}')", cs.name);
             let frame = |what: &str, name: &str| -> Result<usize> {
                 model.frame_index(name).ok_or_else(|| {
-                    bad(format!(
+                    bad_at(&format!("cables[{i}].{what}"), format!(
                         "{key}.{what} = \"{name}\" is not a frame (a massless link on a fixed joint) in {}",
                         model.source
                     ))
@@ -186,27 +202,36 @@ impl Setup {
             let anchor = frame("anchor", &cs.anchor)?;
             let want_body = if i < 2 { thigh } else { shank };
             if model.frames[attachment].link != want_body {
-                return Err(bad(format!(
+                return Err(bad_at(&format!("cables[{i}].attachment"), format!(
                     "{key}.attachment = \"{}\" must be on link '{}' (cables 1-2 on the thigh, 3-4 on the shank)",
                     cs.attachment, model.links[want_body].name
                 )));
             }
             if model.frames[anchor].link != 0 {
-                return Err(bad(format!(
-                    "{key}.anchor = \"{}\" must be fixed to the world link '{}'",
-                    cs.anchor, model.links[0].name
-                )));
+                return Err(bad_at(
+                    &format!("cables[{i}].anchor"),
+                    format!(
+                        "{key}.anchor = \"{}\" must be fixed to the world link '{}'",
+                        cs.anchor, model.links[0].name
+                    ),
+                ));
             }
             let (lo, hi, d) = (cs.f_min_n, cs.f_max_n, cs.df_max_n);
             if !(lo.is_finite() && hi.is_finite() && d.is_finite()) || lo < 0.0 || d <= 0.0 {
-                return Err(bad(format!(
+                let which = if lo < 0.0 || !lo.is_finite() {
+                    "f_min_n"
+                } else {
+                    "df_max_n"
+                };
+                return Err(bad_at(&format!("cables[{i}].{which}"), format!(
                     "{key}: f_min_n must be >= 0 and df_max_n > 0, got f_min_n = {lo}, df_max_n = {d}"
                 )));
             }
             if lo > hi {
-                return Err(bad(format!(
-                    "{key}: f_min_n = {lo} N is greater than f_max_n = {hi} N"
-                )));
+                return Err(bad_at(
+                    &format!("cables[{i}].f_min_n"),
+                    format!("{key}: f_min_n = {lo} N is greater than f_max_n = {hi} N"),
+                ));
             }
             limits[i] = CableLimits {
                 f_min_n: lo,
@@ -225,7 +250,7 @@ impl Setup {
             .enumerate()
             .find(|(_, l)| init.cable_force_n < l.f_min_n || init.cable_force_n > l.f_max_n)
         {
-            return Err(bad(format!(
+            return Err(bad_at("initial.cable_force_n", format!(
                 "initial.cable_force_n = {} N is outside [f_min_n, f_max_n] = [{}, {}] of cable '{}'",
                 init.cable_force_n, l.f_min_n, l.f_max_n, file.cables[i].name
             )));
@@ -235,7 +260,7 @@ impl Setup {
             || !(0.0..=1.0).contains(&p.fraction_max)
             || p.fraction_min > p.fraction_max
         {
-            return Err(bad(format!(
+            return Err(bad_at("patient.fraction_max", format!(
                 "patient.fraction_min <= patient.fraction_max must both lie in [0, 1], got {} and {}",
                 p.fraction_min, p.fraction_max
             )));
@@ -244,16 +269,25 @@ impl Setup {
             .iter()
             .any(|r| !r.is_finite() || *r <= 0.0)
         {
-            return Err(bad("patient.rate_max_nm_per_s must be positive".into()));
+            return Err(bad_at(
+                "patient.rate_max_nm_per_s",
+                "patient.rate_max_nm_per_s must be positive".into(),
+            ));
         }
         if !(file.trajectory.period_s.is_finite() && file.trajectory.period_s > 0.0) {
-            return Err(bad(format!(
-                "trajectory.period_s must be positive, got {}",
-                file.trajectory.period_s
-            )));
+            return Err(bad_at(
+                "trajectory.period_s",
+                format!(
+                    "trajectory.period_s must be positive, got {}",
+                    file.trajectory.period_s
+                ),
+            ));
         }
         if !(file.resistive.scale.is_finite() && file.resistive.scale >= 0.0) {
-            return Err(bad("resistive.scale must be >= 0".into()));
+            return Err(bad_at(
+                "resistive.scale",
+                "resistive.scale must be >= 0".into(),
+            ));
         }
         let s = &file.sensors;
         if [s.angle_noise_rad, s.rate_noise_radps, s.torque_noise_nm]
