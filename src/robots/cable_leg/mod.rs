@@ -712,6 +712,14 @@ pub fn analytic_model(
             .ok_or_else(|| err(format!("the cable leg needs a joint named '{name}'")))
     };
     let (hip, knee) = (find("hip")?, find("knee")?);
+    // The analytic model's coordinates are (hip, knee) in the model's joint order.
+    if model.ndofs() != 2 || hip != 0 || knee != 1 {
+        return Err(err(format!(
+            "the cable leg has exactly two moving joints, 'hip' then 'knee'; this model has {}: {}",
+            model.ndofs(),
+            model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+        )));
+    }
     let hj = &model.joints[hip];
     let kj = &model.joints[knee];
     let (thigh, shank) = (&model.links[hj.child], &model.links[kj.child]);
