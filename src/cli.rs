@@ -328,6 +328,11 @@ fn compare(args: &CompareArgs) -> Result<()> {
         study::write_comparison_rrd(&results, "rehabsim/compare", p)?;
         emit(&format!("recording: {}\n", p.display()));
     }
+    if crate::interrupt::requested() {
+        return Err(Error::Simulation(
+            "interrupted (Ctrl-C): the table and recording hold what ran, the rest is marked failed".into(),
+        ));
+    }
     let failed: Vec<&str> = results
         .iter()
         .filter(|r| r.output.is_err())

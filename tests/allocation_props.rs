@@ -154,3 +154,14 @@ fn a_reachable_request_is_met_exactly_by_the_case_that_can_pull_it() {
         assert!((got - want).abs() < 1e-9, "{:?}", a.forces_n);
     }
 }
+
+#[test]
+fn a_singular_cable_case_is_skipped_never_a_nan() {
+    // Cable 1 through the hip: no moment arm, so cases 1 and 2 cannot be solved.
+    let mut b = leg().cable_jacobian(&[0.0, 0.3]);
+    b[(0, 0)] = 0.0;
+    let a = allocate(&Vector2::new(-5.0, 1.0), &b, &[0.1; 4], None, &LIMITS);
+    assert_eq!(a.singular_cases, 2);
+    assert!(a.forces_n.iter().all(|f| f.is_finite()));
+    assert_eq!(a.case.thigh, 1);
+}

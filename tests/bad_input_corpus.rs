@@ -17,6 +17,8 @@ struct Case {
     file: String,
     why: String,
     expect: Vec<String>,
+    #[serde(default)]
+    args: Vec<String>,
 }
 
 #[test]
@@ -53,6 +55,7 @@ fn every_bad_input_gets_its_error() {
         } else {
             cmd.arg(&path);
         }
+        cmd.args(&case.args);
         cmd.args(["--rrd", "out.rrd", "--json", "out.json", "--csv", "out.csv"]);
         let o = cmd.output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr).to_string();

@@ -76,6 +76,8 @@ pub struct Allocation {
     pub unclamped_n: [f64; 2],
     /// Whether the chosen case was acceptable (positive active forces).
     pub acceptable: bool,
+    /// Cases skipped because their active-cable Jacobian is singular (a cable through a joint).
+    pub singular_cases: u8,
 }
 
 /// Active forces (27) of `case` for requested torques `q_req` with inactive cables at f_min.
@@ -110,8 +112,10 @@ pub fn allocate(
     limits: &[CableLimits; 4],
 ) -> Allocation {
     let mut candidates: Vec<(Case, [f64; 2])> = Vec::with_capacity(4);
+    let mut singular_cases = 0u8;
     for case in Case::ALL {
         let Some(f) = active_forces(case, q_req, b, limits) else {
+            singular_cases += 1;
             continue;
         };
         let positive = f[0] > 0.0 && f[1] > 0.0;
@@ -173,6 +177,7 @@ pub fn allocate(
         case,
         unclamped_n: unclamped,
         acceptable,
+        singular_cases,
     }
 }
 

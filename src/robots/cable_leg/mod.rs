@@ -577,6 +577,18 @@ impl Setup {
                 forces_log.push(forces);
                 patient_log.push(tau_p);
                 acc.control_step(t, &before, &cmd, &q_cable, &tau_p);
+                if cmd.allocation.singular_cases > 0 && acc.singular == 0 {
+                    if let Some(rec) = rec.as_mut() {
+                        rec.trace.event(
+                            t,
+                            step as i64,
+                            format!(
+                                "t = {t:.2} s: {} cable case(s) skipped, singular Jacobian (a cable through a joint)",
+                                cmd.allocation.singular_cases
+                            ),
+                        );
+                    }
+                }
                 if previous_case != Some(cmd.allocation.case) {
                     if let (Some(rec), Some(prev)) = (rec.as_mut(), previous_case) {
                         rec.trace
@@ -717,7 +729,12 @@ pub fn analytic_model(
         return Err(err(format!(
             "the cable leg has exactly two moving joints, 'hip' then 'knee'; this model has {}: {}",
             model.ndofs(),
-            model.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>().join(", ")
+            model
+                .joints
+                .iter()
+                .map(|j| j.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         )));
     }
     let hj = &model.joints[hip];
@@ -821,6 +838,7 @@ struct Accumulator {
     n_ss: u64,
     violations: u64,
     infeasible: u64,
+    singular: u64,
     switches: u64,
     last_case: Option<controller::Case>,
     peak: [f64; 4],
@@ -844,6 +862,7 @@ impl Accumulator {
             n_ss: 0,
             violations: 0,
             infeasible: 0,
+            singular: 0,
             switches: 0,
             last_case: None,
             peak: [0.0; 4],
@@ -913,6 +932,7 @@ impl Accumulator {
         }
         self.violations += u64::from(bad);
         self.infeasible += u64::from(!cmd.allocation.acceptable);
+        self.singular += u64::from(cmd.allocation.singular_cases > 0);
         if let Some(c) = self.last_case {
             if c != cmd.allocation.case {
                 self.switches += 1;
@@ -944,6 +964,7 @@ impl Accumulator {
         }
         m.number("cable_limit_violations", self.violations as f64);
         m.number("infeasible_control_steps", self.infeasible as f64);
+        m.number("singular_control_steps", self.singular as f64);
         m.number("case_switches", self.switches as f64);
         let names: Vec<String> = setup.cables.iter().map(|c| c.name.clone()).collect();
         m.by_name(
