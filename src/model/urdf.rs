@@ -44,8 +44,10 @@ pub fn load_str(text: &str, source: &str) -> Result<PlanarModel> {
         file: source.to_string(),
         message,
     };
-    let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("malformed URDF: {e}")))?;
+    // roxmltree first: it is strict about XML (namespaces included), and urdf-rs's XML layer
+    // panics on some malformed namespace bindings that roxmltree rejects (found by fuzzing).
     let doc = roxmltree::Document::parse(text).map_err(|e| err(format!("malformed XML: {e}")))?;
+    let robot = urdf_rs::read_from_string(text).map_err(|e| err(format!("malformed URDF: {e}")))?;
     let extras = JointExtras::read(&doc, &err)?;
 
     // Names must be unique and joints must name existing links.
