@@ -201,11 +201,7 @@ fn run(args: &RunArgs) -> Result<()> {
         AtomicFile::new(p)?.write_all(text.as_bytes())?;
     }
     if let Some(p) = &args.csv {
-        let mut text = record::csv::to_csv(&timed.output.trace);
-        if let Some(why) = &timed.output.incomplete {
-            text.push_str(&format!("# INCOMPLETE: {why}\n"));
-        }
-        AtomicFile::new(p)?.write_all(text.as_bytes())?;
+        record::csv::write_csv(&timed.output.trace, timed.output.incomplete.as_deref(), p)?;
     }
     match &timed.output.incomplete {
         Some(why) => Err(Error::Simulation(format!(

@@ -10,7 +10,6 @@
 
 use crate::error::{Error, Result};
 use crate::metrics::{fmt, MetricValue, Metrics};
-use crate::record::AtomicFile;
 use crate::robots::{self, RunOutput};
 use crate::scenario::Scenario;
 use crate::trace::Layout;
@@ -359,16 +358,11 @@ pub fn comparison_layout(base: &Layout, runs: &[String]) -> Layout {
 /// the run's name with every character other than `[A-Za-z0-9_.-]` replaced by `_` (legends
 /// keep the full name).
 pub fn write_comparison_rrd(results: &[RunResult], app_id: &str, path: &Path) -> Result<()> {
-    let file = AtomicFile::new(path)?;
+    let (file, rec) = crate::record::rerun::open_recording(path, app_id)?;
     let err = |m: String| Error::Write {
         path: path.to_path_buf(),
         message: m,
     };
-    let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
-        .map_err(|e| err(e.to_string()))?;
-    let rec = rerun::RecordingStreamBuilder::new(app)
-        .save(file.partial_path())
-        .map_err(|e| err(e.to_string()))?;
     let mut names = Vec::new();
     let mut layout = None;
     for (i, r) in results.iter().enumerate() {

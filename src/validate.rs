@@ -12,7 +12,6 @@
 //!   response to unit generalised forces over one tiny step, and checks the derived model and the
 //!   paper's printed entries against them.
 
-use crate::analytic::rk4_step;
 use crate::error::{Error, Result};
 use crate::model::PlanarModel;
 use crate::physics::{PhysicsSettings, World};
@@ -183,35 +182,18 @@ fn run_analytic(exp: &Experiment, sample_dt: f64, substeps: usize) -> Trajectory
     out
 }
 
+/// One RK4 step of a system of any size (the analytic models' state is (q, q̇)).
 fn rk4_vec(f: &dyn Fn(f64, &[f64]) -> Vec<f64>, t: f64, x: &[f64], h: f64) -> Vec<f64> {
-    match x.len() {
-        2 => {
-            let g = |t: f64, y: &[f64; 2]| -> [f64; 2] {
-                let v = f(t, y);
-                [v[0], v[1]]
-            };
-            rk4_step(&g, t, &[x[0], x[1]], h).to_vec()
-        }
-        4 => {
-            let g = |t: f64, y: &[f64; 4]| -> [f64; 4] {
-                let v = f(t, y);
-                [v[0], v[1], v[2], v[3]]
-            };
-            rk4_step(&g, t, &[x[0], x[1], x[2], x[3]], h).to_vec()
-        }
-        _ => {
-            let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
-                a.iter().zip(b).map(|(x, y)| x + s * y).collect()
-            };
-            let k1 = f(t, x);
-            let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
-            let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
-            let k4 = f(t + h, &add(x, &k3, h));
-            (0..x.len())
-                .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-                .collect()
-        }
-    }
+    let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
+        a.iter().zip(b).map(|(x, y)| x + s * y).collect()
+    };
+    let k1 = f(t, x);
+    let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
+    let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
+    let k4 = f(t + h, &add(x, &k3, h));
+    (0..x.len())
+        .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+        .collect()
 }
 
 fn max_diff(a: &Trajectory, b: &Trajectory) -> Vec<f64> {

@@ -153,3 +153,17 @@ fn csv_has_a_header_and_a_row_per_sample() {
     assert!(header.contains(&"thigh_actual_deg") && header.contains(&"cable2_force_n"));
     assert_eq!(lines.count(), 100);
 }
+
+#[test]
+fn an_empty_trace_is_a_valid_empty_recording() {
+    // A run stopped before its first sample still writes a recording that opens.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("empty.rrd");
+    rehabsim::record::rerun::write_rrd(&rehabsim::trace::Trace::default(), "test", &path).unwrap();
+    let s = rehabsim::record::rerun::read_rrd(&path).unwrap();
+    assert!(
+        s.entities.keys().all(|k| k.starts_with("/__")),
+        "{:?}",
+        s.entities
+    );
+}

@@ -323,19 +323,24 @@ impl World {
         [w.x, w.y]
     }
 
-    /// World linear velocity of a body point given in its link frame, m/s.
-    pub fn point_velocity(&self, link: usize, point_in_link: [f64; 2]) -> [f64; 2] {
-        let rb = &self.physics.bodies[self.bodies[link]];
-        let p = self.link_pose(link).transform_point(point_in_link);
-        let vel = rb.velocity_at_point(v(p));
-        [vel.x, vel.y]
-    }
-
     /// Adds a force (N, world frame) at a frame's current position, for this step.
     pub fn apply_force_at_frame(&mut self, frame: usize, force: [f64; 2]) {
         let (link, _) = self.frames[frame];
         let p = self.frame_position(frame);
         self.apply_force_at_point(link, force, p);
+    }
+
+    /// Adds a cable's pull for this step: tension `tension_n` (N, negative values count as 0: a
+    /// cable never pushes) at frame `cuff`, along the line from the cuff to frame `anchor`.
+    pub fn apply_cable_tension(&mut self, cuff: usize, anchor: usize, tension_n: f64) {
+        let a = self.frame_position(cuff);
+        let p = self.frame_position(anchor);
+        let (dx, dy) = (p[0] - a[0], p[1] - a[1]);
+        let len = dx.hypot(dy);
+        if len > 0.0 {
+            let f = tension_n.max(0.0);
+            self.apply_force_at_frame(cuff, [f * dx / len, f * dy / len]);
+        }
     }
 
     /// Adds a force (N, world frame) at a world point on a body, for this step.
@@ -383,37 +388,5 @@ impl World {
         self.physics.step();
         self.clear_loads();
         self.steps += 1;
-    }
-
-    /// Kinetic energy of all bodies, J.
-    pub fn kinetic_energy(&self) -> f64 {
-        self.bodies
-            .iter()
-            .map(|&h| {
-                let rb = &self.physics.bodies[h];
-                if rb.is_dynamic() {
-                    rb.kinetic_energy()
-                } else {
-                    0.0
-                }
-            })
-            .sum()
-    }
-
-    /// Gravitational potential energy of all bodies (zero at the world origin), J.
-    pub fn potential_energy(&self) -> f64 {
-        let g = self.physics.gravity;
-        self.bodies
-            .iter()
-            .map(|&h| {
-                let rb = &self.physics.bodies[h];
-                if rb.is_dynamic() {
-                    let c = rb.center_of_mass();
-                    -rb.mass() * (g.x * c.x + g.y * c.y)
-                } else {
-                    0.0
-                }
-            })
-            .sum()
     }
 }

@@ -24,8 +24,12 @@ pub fn to_csv(trace: &Trace) -> String {
     out
 }
 
-/// Writes the trace's series to `path` atomically.
-pub fn write_csv(trace: &Trace, path: &Path) -> Result<()> {
-    let file = AtomicFile::new(path)?;
-    file.write_all(to_csv(trace).as_bytes())
+/// Writes the trace's series to `path` atomically; `incomplete` (why the run stopped early)
+/// becomes a last line `# INCOMPLETE: ...`.
+pub fn write_csv(trace: &Trace, incomplete: Option<&str>, path: &Path) -> Result<()> {
+    let mut text = to_csv(trace);
+    if let Some(why) = incomplete {
+        text.push_str(&format!("# INCOMPLETE: {why}\n"));
+    }
+    AtomicFile::new(path)?.write_all(text.as_bytes())
 }

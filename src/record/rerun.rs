@@ -54,16 +54,23 @@ enum Block {
     Finish(Option<Layout>),
 }
 
+/// Opens a recording stream for application `app_id` writing to `<path>.partial`; the returned
+/// file moves it into place on commit.
+pub fn open_recording(path: &Path, app_id: &str) -> Result<(AtomicFile, RecordingStream)> {
+    let file = AtomicFile::new(path)?;
+    let err = rr_err(path);
+    let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
+        .map_err(|e| err(format!("invalid application id '{app_id}': {e}")))?;
+    let rec = RecordingStreamBuilder::new(app)
+        .save(file.partial_path())
+        .map_err(|e| err(e.to_string()))?;
+    Ok((file, rec))
+}
+
 impl RrdWriter {
     /// Opens `<path>.partial` for application `app_id`.
     pub fn create(path: &Path, app_id: &str) -> Result<Self> {
-        let file = AtomicFile::new(path)?;
-        let err = rr_err(path);
-        let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
-            .map_err(|e| err(format!("invalid application id '{app_id}': {e}")))?;
-        let rec = RecordingStreamBuilder::new(app)
-            .save(file.partial_path())
-            .map_err(|e| err(e.to_string()))?;
+        let (file, rec) = open_recording(path, app_id)?;
         let (tx, rx) = std::sync::mpsc::channel::<Block>();
         let worker = std::thread::spawn(move || -> Result<(), String> {
             let run = || -> Result<(), Dyn> {
@@ -73,7 +80,7 @@ impl RrdWriter {
                             if first {
                                 log_styles(&rec, &t, "")?;
                             }
-                            log_samples(&rec, &t, "", 0..t.len())?;
+                            log_samples(&rec, &t, "")?;
                         }
                         Block::Finish(layout) => {
                             if let Some(layout) = layout {
@@ -163,19 +170,6 @@ fn prefixed(prefix: &str, path: &str) -> String {
     }
 }
 
-/// Logs `trace` into `rec` in one go, every entity under `prefix` (empty for none), with its
-/// blueprint when `prefix` is empty.
-pub fn log_trace(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
-    log_styles(rec, trace, prefix)?;
-    log_samples(rec, trace, prefix, 0..trace.len())?;
-    if prefix.is_empty() {
-        if let Some(layout) = &trace.layout {
-            log_blueprint(rec, layout)?;
-        }
-    }
-    Ok(())
-}
-
 /// The static parts: series styles, fixed track styles, static geometry.
 fn log_styles(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
     log_styles_as(rec, trace, prefix, None)
@@ -191,7 +185,7 @@ pub fn log_run(
     index: usize,
 ) -> Result<(), Dyn> {
     log_styles_as(rec, trace, prefix, Some((label, index)))?;
-    log_samples(rec, trace, prefix, 0..trace.len())
+    log_samples(rec, trace, prefix)
 }
 
 /// Darkens an RGBA colour for run `index` (run 0 unchanged).
@@ -261,30 +255,26 @@ fn log_styles_as(
     Ok(())
 }
 
-/// Samples `range` of every series and track, column-wise, and the events in that time span.
-fn log_samples(
-    rec: &RecordingStream,
-    trace: &Trace,
-    prefix: &str,
-    range: Range<usize>,
-) -> Result<(), Dyn> {
+/// Every sample of every series and track of `trace` (a whole trace or a slice of one),
+/// column-wise, and its events.
+fn log_samples(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
     trace.check()?;
     let times = || {
         [
-            TimeColumn::new_duration_secs("sim_time", trace.time_s[range.clone()].iter().copied()),
-            TimeColumn::new_sequence("step", trace.step[range.clone()].iter().copied()),
+            TimeColumn::new_duration_secs("sim_time", trace.time_s.iter().copied()),
+            TimeColumn::new_sequence("step", trace.step.iter().copied()),
         ]
     };
     for s in &trace.series {
         rec.send_columns(
             prefixed(prefix, &s.path),
             times(),
-            Scalars::new(s.values[range.clone()].iter().copied()).columns_of_unit_batches()?,
+            Scalars::new(s.values.iter().copied()).columns_of_unit_batches()?,
         )?;
     }
     for g in &trace.geometry {
         let k = g.points_per_sample;
-        let pts = &g.points[range.start * k..range.end * k];
+        let pts = &g.points[..];
         let path = prefixed(prefix, &g.path);
         match g.kind {
             GeometryKind::Strip => {
@@ -295,12 +285,8 @@ fn log_samples(
                 let mut arch = LineStrips2D::update_fields().with_strips(strips);
                 if !g.colors.is_empty() {
                     arch = arch
-                        .with_colors(g.colors[range.clone()].iter().map(|&c| Color::from_u32(c)))
-                        .with_radii(
-                            g.radii_m[range.clone()]
-                                .iter()
-                                .map(|&r| Radius::new_scene_units(r)),
-                        );
+                        .with_colors(g.colors.iter().map(|&c| Color::from_u32(c)))
+                        .with_radii(g.radii_m.iter().map(|&r| Radius::new_scene_units(r)));
                 }
                 rec.send_columns(path, times(), arch.columns_of_unit_batches()?)?;
             }
@@ -310,19 +296,13 @@ fn log_samples(
                 rec.send_columns(
                     path,
                     times(),
-                    arch.columns(std::iter::repeat_n(k, range.len()))?,
+                    arch.columns(std::iter::repeat_n(k, trace.len()))?,
                 )?;
             }
         }
     }
-    // Events of the span: `log_samples` is called on a whole trace or on a slice of one.
-    let (t0, t1) = (trace.time_s[range.start], trace.time_s[range.end - 1]);
-    let last = range.end == trace.len();
-    for e in trace
-        .events
-        .iter()
-        .filter(|e| e.time_s >= t0 && (e.time_s <= t1 || (last && e.time_s > t1)))
-    {
+    // A slice of a trace holds its own events (see `Trace::slice`).
+    for e in &trace.events {
         rec.set_duration_secs("sim_time", e.time_s);
         rec.set_time_sequence("step", e.step);
         rec.log(prefixed(prefix, "events"), &TextLog::new(e.text.clone()))?;

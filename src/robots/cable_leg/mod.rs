@@ -520,8 +520,9 @@ impl Setup {
         let mut incomplete = None;
         let speed_bound = self.file.physics.max_joint_speed_radps;
         let mut steps_run = 0;
+        // The state after each step is the state at the start of the next: read once per step.
+        let (mut q, mut qd) = read(&world, &mut qbuf, &mut qdbuf);
         for step in 0..self.total_steps {
-            let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
             if let Some(why) = divergence(&q, &qd, speed_bound) {
                 incomplete = Some(format!("diverged at t = {:.4} s: {why}", step as f64 * dt));
                 break;
@@ -576,7 +577,7 @@ impl Setup {
                 }
                 forces_log.push(forces);
                 patient_log.push(tau_p);
-                acc.control_step(t, &before, &cmd, &q_cable, &tau_p);
+                acc.control_step(&before, &cmd, &q_cable, &tau_p);
                 if cmd.allocation.singular_cases > 0 && acc.singular == 0 {
                     if let Some(rec) = rec.as_mut() {
                         rec.trace.event(
@@ -621,20 +622,13 @@ impl Setup {
                     }
                 }
             }
-            for (i, c) in self.cables.iter().enumerate() {
-                let a = world.frame_position(c.attachment);
-                let p = world.frame_position(c.anchor);
-                let (dx, dy) = (p[0] - a[0], p[1] - a[1]);
-                let len = (dx * dx + dy * dy).sqrt();
-                if len > 0.0 {
-                    let f = forces[i].max(0.0);
-                    world.apply_force_at_frame(c.attachment, [f * dx / len, f * dy / len]);
-                }
+            for (c, &f) in self.cables.iter().zip(&forces) {
+                world.apply_cable_tension(c.attachment, c.anchor, f);
             }
             world.apply_joint_effort(hip, tau_m[0] + tau_p[0]);
             world.apply_joint_effort(knee, tau_m[1] + tau_p[1]);
             world.step();
-            let (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
+            (q, qd) = read(&world, &mut qbuf, &mut qdbuf);
             acc.physics_step((step + 1) as f64 * dt, &q, &qd, &path);
         }
         if let (Some(why), Some(rec)) = (&incomplete, rec.as_mut()) {
@@ -909,7 +903,6 @@ impl Accumulator {
 
     fn control_step(
         &mut self,
-        _t: f64,
         before: &[f64; 4],
         cmd: &Command,
         q_cable: &Vector2<f64>,

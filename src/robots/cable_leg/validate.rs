@@ -330,15 +330,8 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
                 return;
             }
             let k = at(t);
-            for (i, &(cuff, anchor)) in r.cables.iter().enumerate() {
-                let a = w.frame_position(cuff);
-                let p = w.frame_position(anchor);
-                let (dx, dy) = (p[0] - a[0], p[1] - a[1]);
-                let len = dx.hypot(dy);
-                if len > 0.0 {
-                    let f = r.forces[k][i];
-                    w.apply_force_at_frame(cuff, [f * dx / len, f * dy / len]);
-                }
+            for (&(cuff, anchor), &f) in r.cables.iter().zip(&r.forces[k]) {
+                w.apply_cable_tension(cuff, anchor, f);
             }
             w.apply_joint_effort(0, r.patient[k][0]);
             w.apply_joint_effort(1, r.patient[k][1]);
