@@ -6,7 +6,9 @@
 /// A scalar time series.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Series {
-    /// Rerun entity path, e.g. `plots/angle_deg/thigh/actual`.
+    /// Rerun entity path of the plot the series belongs to, e.g. `plots/angle_deg`. Series that
+    /// share a path are one entity in the recording, one scalar instance each in declaration
+    /// order, labelled and coloured per instance (see [`Trace::series_groups`]).
     pub path: String,
     /// CSV column name, with its unit, e.g. `thigh_deg`.
     pub csv_name: String,
@@ -33,31 +35,35 @@ impl Series {
 /// How a geometry track is drawn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GeometryKind {
-    /// One line strip through the sample's points.
-    Strip,
+    /// Line strips: each sample's points split into `strips` strips of equal length.
+    Strip {
+        /// Strips per sample.
+        strips: usize,
+    },
     /// Separate points.
     Points,
 }
 
-/// Geometry that moves: a fixed number of plane points per sample (m, URDF x–z plane).
+/// Geometry that moves: a fixed number of plane points per sample (m, URDF x–z plane), drawn
+/// as one entity whose instances are its strips (or points).
 #[derive(Clone, Debug, PartialEq)]
 pub struct GeometryTrack {
     /// Rerun entity path.
     pub path: String,
-    /// Strip or points.
+    /// Strips or points.
     pub kind: GeometryKind,
-    /// Points per sample.
+    /// Points per sample, every strip's in turn.
     pub points_per_sample: usize,
     /// All samples' points, concatenated.
     pub points: Vec<[f64; 2]>,
-    /// One colour per sample (RGBA), or empty for `default_color`.
+    /// One colour (RGBA) per instance per sample, or empty for `default_colors`.
     pub colors: Vec<u32>,
-    /// One radius per sample (m), or empty for `default_radius_m`.
+    /// One radius (m) per instance per sample, or empty for `default_radii_m`.
     pub radii_m: Vec<f32>,
-    /// Colour when `colors` is empty.
-    pub default_color: u32,
-    /// Radius when `radii_m` is empty, m.
-    pub default_radius_m: f32,
+    /// Colours when `colors` is empty: one for every instance, or one per instance.
+    pub default_colors: Vec<u32>,
+    /// Radii when `radii_m` is empty, m: one for every instance, or one per instance.
+    pub default_radii_m: Vec<f32>,
 }
 
 impl GeometryTrack {
@@ -69,8 +75,16 @@ impl GeometryTrack {
             points: Vec::new(),
             colors: Vec::new(),
             radii_m: Vec::new(),
-            default_color: self.default_color,
-            default_radius_m: self.default_radius_m,
+            default_colors: self.default_colors.clone(),
+            default_radii_m: self.default_radii_m.clone(),
+        }
+    }
+
+    /// Instances per sample: strips, or points.
+    pub fn instances(&self) -> usize {
+        match self.kind {
+            GeometryKind::Strip { strips } => strips,
+            GeometryKind::Points => self.points_per_sample,
         }
     }
 }
@@ -182,14 +196,16 @@ impl Trace {
         SeriesId(self.series.len() - 1)
     }
 
-    /// Declares a geometry track and returns its id.
+    /// Declares a geometry track of `points_per_sample` points per sample (every strip's in
+    /// turn for [`GeometryKind::Strip`]), with default colours and radii (one for all instances,
+    /// or one per instance), and returns its id.
     pub fn add_track(
         &mut self,
         path: &str,
         kind: GeometryKind,
         points_per_sample: usize,
-        color: u32,
-        radius_m: f32,
+        colors: &[u32],
+        radii_m: &[f32],
     ) -> TrackId {
         self.geometry.push(GeometryTrack {
             path: path.to_string(),
@@ -198,10 +214,23 @@ impl Trace {
             points: Vec::new(),
             colors: Vec::new(),
             radii_m: Vec::new(),
-            default_color: color,
-            default_radius_m: radius_m,
+            default_colors: colors.to_vec(),
+            default_radii_m: radii_m.to_vec(),
         });
         TrackId(self.geometry.len() - 1)
+    }
+
+    /// The series grouped by entity path, in order of first declaration: each group is one
+    /// plot entity whose instances are the listed series.
+    pub fn series_groups(&self) -> Vec<(&str, Vec<&Series>)> {
+        let mut groups: Vec<(&str, Vec<&Series>)> = Vec::new();
+        for s in &self.series {
+            match groups.iter_mut().find(|(p, _)| *p == s.path) {
+                Some((_, members)) => members.push(s),
+                None => groups.push((&s.path, vec![s])),
+            }
+        }
+        groups
     }
 
     /// Starts a sample at time `t` (s) and physics step `step`.
@@ -220,7 +249,8 @@ impl Trace {
         self.geometry[id.0].points.extend_from_slice(points);
     }
 
-    /// Sets a track's colour and radius for the current sample.
+    /// Sets the colour and radius of a track's next instance in the current sample (called once
+    /// per instance per sample, or never for the track's defaults).
     pub fn push_style(&mut self, id: TrackId, color: u32, radius_m: f32) {
         let g = &mut self.geometry[id.0];
         g.colors.push(color);
@@ -272,12 +302,12 @@ impl Trace {
                     colors: if g.colors.is_empty() {
                         Vec::new()
                     } else {
-                        g.colors[r.clone()].to_vec()
+                        g.colors[r.start * g.instances()..r.end * g.instances()].to_vec()
                     },
                     radii_m: if g.radii_m.is_empty() {
                         Vec::new()
                     } else {
-                        g.radii_m[r.clone()].to_vec()
+                        g.radii_m[r.start * g.instances()..r.end * g.instances()].to_vec()
                     },
                     ..g.clone_empty()
                 })
@@ -313,12 +343,25 @@ impl Trace {
                     g.points.len()
                 ));
             }
-            if !g.colors.is_empty() && g.colors.len() != n {
+            let styles = n * g.instances();
+            if (!g.colors.is_empty() || !g.radii_m.is_empty())
+                && (g.colors.len() != styles || g.radii_m.len() != styles)
+            {
                 return Err(format!(
-                    "track {} has {} colours for {n} samples",
+                    "track {} has {} colours and {} radii for {n} samples of {} instances",
                     g.path,
-                    g.colors.len()
+                    g.colors.len(),
+                    g.radii_m.len(),
+                    g.instances()
                 ));
+            }
+            if let GeometryKind::Strip { strips } = g.kind {
+                if strips == 0 || g.points_per_sample % strips != 0 {
+                    return Err(format!(
+                        "track {} has {} points per sample, not a whole number per strip for {strips} strips",
+                        g.path, g.points_per_sample
+                    ));
+                }
             }
         }
         Ok(())

@@ -521,19 +521,19 @@ impl Report {
         for (j, c) in self.coordinates.iter().enumerate() {
             ids.push((
                 t.add_series(
-                    &format!("validate/angle_deg/{c}/physics"),
+                    "validate/angle_deg",
                     &format!("{c}.physics_deg"),
                     &format!("{c} physics"),
                     colors[j % 4],
                 ),
                 t.add_series(
-                    &format!("validate/angle_deg/{c}/analytic"),
+                    "validate/angle_deg",
                     &format!("{c}.analytic_deg"),
                     &format!("{c} analytic"),
                     light[j % 4],
                 ),
                 t.add_series(
-                    &format!("validate/diff_deg/{c}"),
+                    "validate/diff_deg",
                     &format!("{c}.diff_deg"),
                     c,
                     colors[j % 4],
@@ -542,13 +542,13 @@ impl Report {
         }
         let energy = (
             t.add_series(
-                "validate/energy_j/physics",
+                "validate/energy_j",
                 "energy_physics_j",
                 "physics",
                 colors[0],
             ),
             t.add_series(
-                "validate/energy_j/analytic",
+                "validate/energy_j",
                 "energy_analytic_j",
                 "analytic",
                 light[1],
@@ -576,27 +576,27 @@ impl Report {
             color: rgb(110, 110, 110),
             radius_m: 0.015,
         });
-        let tracks: Vec<_> = links
-            .iter()
-            .map(|(name, _, _)| {
-                (
-                    t.add_track(
-                        &format!("validate/body/physics/{name}"),
-                        GeometryKind::Strip,
-                        2,
-                        rgb(60, 60, 200),
-                        0.02,
-                    ),
-                    t.add_track(
-                        &format!("validate/body/analytic/{name}"),
-                        GeometryKind::Strip,
-                        2,
-                        rgb(255, 160, 40),
-                        0.01,
-                    ),
-                )
-            })
-            .collect();
+        // One entity per side, one strip per link.
+        let strips = GeometryKind::Strip {
+            strips: links.len(),
+        };
+        let k = 2 * links.len();
+        let body = (
+            t.add_track(
+                "validate/body/physics",
+                strips,
+                k,
+                &[rgb(60, 60, 200)],
+                &[0.02],
+            ),
+            t.add_track(
+                "validate/body/analytic",
+                strips,
+                k,
+                &[rgb(255, 160, 40)],
+                &[0.01],
+            ),
+        );
         let every = (self.physics.t.len() / 2000).max(1);
         for i in (0..self.physics.t.len()).step_by(every) {
             t.begin_sample(self.physics.t[i], i as i64);
@@ -610,13 +610,15 @@ impl Report {
             t.push(energy.1, self.energy_analytic_j[i]);
             let pp = model.forward_kinematics(&self.physics.q[i]);
             let pa = model.forward_kinematics(&self.analytic.q[i]);
-            for ((_, link, tip), (tp, ta)) in links.iter().zip(&tracks) {
+            for (_, link, tip) in &links {
                 t.push_points(
-                    *tp,
+                    body.0,
                     &[pp[*link].translation, pp[*link].transform_point(*tip)],
                 );
+            }
+            for (_, link, tip) in &links {
                 t.push_points(
-                    *ta,
+                    body.1,
                     &[pa[*link].translation, pa[*link].transform_point(*tip)],
                 );
             }

@@ -104,31 +104,25 @@ fn the_recording_holds_the_leg_the_cables_and_every_signal() {
     let summary = rehabsim::record::rerun::read_rrd(&rrd).unwrap();
     let samples = timed.output.trace.len() as u64;
     assert_eq!(samples, 200, "one sample per control step");
-    for path in [
-        "leg/body/thigh",
-        "leg/body/shank",
-        "leg/body/joints",
-        "leg/anchors",
-        "leg/cables/cable1",
-        "leg/cables/cable4",
-        "plots/angle_deg/thigh/actual",
-        "plots/angle_deg/knee/desired",
-        "plots/angle_deg/shank_abs/actual",
-        "plots/rate_deg_s/knee/actual",
-        "plots/error_deg/thigh",
-        "plots/rate_error_deg_s/shank_abs",
-        "plots/force_n/cable1",
-        "plots/force_n/cable3",
-        "plots/case/active_case",
-        "plots/torque_nm/patient/hip",
-        "plots/torque_nm/resistive/knee",
-        "events",
+    // Each plot is one entity whose instances are its series; each track one entity whose
+    // instances are its strips or points: (entity, component, instances per sample).
+    for (path, component, per_sample) in [
+        ("leg/body/segments", "LineStrips2D:strips", 2),
+        ("leg/body/joints", "Points2D:positions", 2),
+        ("leg/body/cuffs", "Points2D:positions", 4),
+        ("leg/cables", "LineStrips2D:strips", 4),
+        ("leg/cables", "LineStrips2D:colors", 4),
+        ("leg/pull", "LineStrips2D:radii", 4),
+        ("plots/angle_deg", "Scalars:scalars", 6),
+        ("plots/rate_deg_s", "Scalars:scalars", 6),
+        ("plots/error_deg", "Scalars:scalars", 3),
+        ("plots/rate_error_deg_s", "Scalars:scalars", 3),
+        ("plots/force_n", "Scalars:scalars", 4),
+        ("plots/case", "Scalars:scalars", 1),
+        ("plots/torque_nm", "Scalars:scalars", 8),
     ] {
-        let rows = summary
-            .entities
-            .get(&format!("/{path}"))
-            .copied()
-            .unwrap_or(0);
+        let key = format!("/{path}");
+        let rows = summary.entities.get(&key).copied().unwrap_or(0);
         assert!(
             rows > 0,
             "entity {path} missing; have {:?}",
@@ -138,6 +132,16 @@ fn the_recording_holds_the_leg_the_cables_and_every_signal() {
             // One row per sample, plus the static style row.
             assert_eq!(rows, samples + 1, "{path}: one row per sample");
         }
+        let instances = summary.instances[&key].get(component).copied();
+        assert_eq!(
+            instances,
+            Some(per_sample * samples),
+            "{path} {component}: {:?}",
+            summary.instances[&key]
+        );
+    }
+    for path in ["leg/anchors", "events"] {
+        assert!(summary.entities.contains_key(&format!("/{path}")), "{path}");
     }
     assert!(summary.timelines.contains("sim_time") && summary.timelines.contains("step"));
     assert!(summary.has_blueprint);

@@ -41,7 +41,7 @@ fn a_divergence_stops_the_run_and_keeps_what_it_recorded_marked_incomplete() {
     assert!(json["physics_steps"].as_u64().unwrap() < 20_000);
     // The partial recording opens, with the leg and the final event.
     let s = rehabsim::record::rerun::read_rrd(&dir.path().join("d.rrd")).unwrap();
-    assert!(s.entities.contains_key("/leg/body/thigh") && s.entities.contains_key("/events"));
+    assert!(s.entities.contains_key("/leg/body/segments") && s.entities.contains_key("/events"));
 }
 
 #[test]

@@ -77,7 +77,7 @@ fn the_comparison_recording_holds_every_run_under_its_own_path() {
     study::write_comparison_rrd(&r, "test", &path).unwrap();
     let s = rehabsim::record::rerun::read_rrd(&path).unwrap();
     for run in ["duration_s_1", "duration_s_2"] {
-        let p = format!("/runs/{run}/plots/error_deg/knee");
+        let p = format!("/runs/{run}/plots/error_deg");
         assert!(
             s.entities.contains_key(&p),
             "{p} missing: {:?}",
@@ -85,10 +85,15 @@ fn the_comparison_recording_holds_every_run_under_its_own_path() {
         );
         assert!(s
             .entities
-            .contains_key(&format!("/runs/{run}/leg/body/thigh")));
+            .contains_key(&format!("/runs/{run}/leg/body/segments")));
     }
-    assert_eq!(s.entities["/runs/duration_s_1/plots/error_deg/knee"], 101);
-    assert_eq!(s.entities["/runs/duration_s_2/plots/error_deg/knee"], 201);
+    assert_eq!(s.entities["/runs/duration_s_1/plots/error_deg"], 101);
+    assert_eq!(s.entities["/runs/duration_s_2/plots/error_deg"], 201);
+    // Thigh, knee and absolute shank errors: three instances per sample.
+    assert_eq!(
+        s.instances["/runs/duration_s_2/plots/error_deg"]["Scalars:scalars"],
+        3 * 200
+    );
     assert!(s.has_blueprint);
 }
 

@@ -74,16 +74,23 @@ impl RrdWriter {
         let (tx, rx) = std::sync::mpsc::channel::<Block>();
         let worker = std::thread::spawn(move || -> Result<(), String> {
             let run = || -> Result<(), Dyn> {
+                // The blueprint goes out with the first block, while the run goes on, unless
+                // the trace has none yet.
+                let mut blueprint_sent = false;
                 for block in rx {
                     match block {
                         Block::Samples(t, first) => {
                             if first {
                                 log_styles(&rec, &t, "")?;
+                                if let Some(layout) = &t.layout {
+                                    log_blueprint(&rec, layout)?;
+                                    blueprint_sent = true;
+                                }
                             }
                             log_samples(&rec, &t, "")?;
                         }
                         Block::Finish(layout) => {
-                            if let Some(layout) = layout {
+                            if let (Some(layout), false) = (layout, blueprint_sent) {
                                 log_blueprint(&rec, &layout)?;
                             }
                             rec.flush_blocking()?;
@@ -209,37 +216,44 @@ fn log_styles_as(
     prefix: &str,
     run: Option<(&str, usize)>,
 ) -> Result<(), Dyn> {
-    for s in &trace.series {
-        let (label, color) = match run {
-            Some((name, i)) => (format!("{name} · {}", s.label), shade(s.color, i)),
-            None => (s.label.clone(), s.color),
-        };
+    for (path, members) in trace.series_groups() {
+        let names = members.iter().map(|s| match run {
+            Some((name, _)) => format!("{name} · {}", s.label),
+            None => s.label.clone(),
+        });
+        let colors = members.iter().map(|s| {
+            Color::from_u32(match run {
+                Some((_, i)) => shade(s.color, i),
+                None => s.color,
+            })
+        });
         rec.log_static(
-            prefixed(prefix, &s.path),
+            prefixed(prefix, path),
             &SeriesLines::new()
-                .with_colors([Color::from_u32(color)])
-                .with_names([label])
-                .with_widths([1.5f32]),
+                .with_colors(colors)
+                .with_names(names)
+                .with_widths(std::iter::repeat_n(1.5f32, members.len())),
         )?;
     }
-    for g in &trace.geometry {
-        let style_static = g.colors.is_empty() || g.kind == GeometryKind::Points;
-        if !style_static {
-            continue;
-        }
+    for g in trace.geometry.iter().filter(|g| g.colors.is_empty()) {
         let path = prefixed(prefix, &g.path);
+        let colors = g.default_colors.iter().map(|&c| Color::from_u32(c));
+        let radii = g
+            .default_radii_m
+            .iter()
+            .map(|&r| Radius::new_scene_units(r));
         match g.kind {
-            GeometryKind::Strip => rec.log_static(
+            GeometryKind::Strip { .. } => rec.log_static(
                 path,
                 &LineStrips2D::update_fields()
-                    .with_colors([Color::from_u32(g.default_color)])
-                    .with_radii([Radius::new_scene_units(g.default_radius_m)]),
+                    .with_colors(colors)
+                    .with_radii(radii),
             )?,
             GeometryKind::Points => rec.log_static(
                 path,
                 &Points2D::update_fields()
-                    .with_colors([Color::from_u32(g.default_color)])
-                    .with_radii([Radius::new_scene_units(g.default_radius_m)]),
+                    .with_colors(colors)
+                    .with_radii(radii),
             )?,
         }
     }
@@ -256,48 +270,54 @@ fn log_styles_as(
 }
 
 /// Every sample of every series and track of `trace` (a whole trace or a slice of one),
-/// column-wise, and its events.
+/// column-wise, and its events. One chunk per entity: a plot's series are the instances of one
+/// scalar entity, a track's strips (or points) the instances of one geometry entity, because a
+/// chunk's fixed encoding cost, not its rows, is most of what a recording costs.
 fn log_samples(rec: &RecordingStream, trace: &Trace, prefix: &str) -> Result<(), Dyn> {
     trace.check()?;
+    let n = trace.len();
     let times = || {
         [
             TimeColumn::new_duration_secs("sim_time", trace.time_s.iter().copied()),
             TimeColumn::new_sequence("step", trace.step.iter().copied()),
         ]
     };
-    for s in &trace.series {
+    for (path, members) in trace.series_groups() {
+        let k = members.len();
+        let values = (0..n).flat_map(|i| members.iter().map(move |s| s.values[i]));
         rec.send_columns(
-            prefixed(prefix, &s.path),
+            prefixed(prefix, path),
             times(),
-            Scalars::new(s.values.iter().copied()).columns_of_unit_batches()?,
+            Scalars::new(values).columns(std::iter::repeat_n(k, n))?,
         )?;
     }
     for g in &trace.geometry {
-        let k = g.points_per_sample;
-        let pts = &g.points[..];
         let path = prefixed(prefix, &g.path);
+        let colors = g.colors.iter().map(|&c| Color::from_u32(c));
+        let radii = g.radii_m.iter().map(|&r| Radius::new_scene_units(r));
+        let styled = !g.colors.is_empty();
+        let lengths = std::iter::repeat_n(g.instances(), n);
         match g.kind {
-            GeometryKind::Strip => {
-                let strips: Vec<LineStrip2D> = pts
-                    .chunks(k.max(1))
+            GeometryKind::Strip { strips } => {
+                let per = (g.points_per_sample / strips.max(1)).max(1);
+                let strips: Vec<LineStrip2D> = g
+                    .points
+                    .chunks(per)
                     .map(|c| LineStrip2D::from_iter(c.iter().map(|&q| screen(q))))
                     .collect();
                 let mut arch = LineStrips2D::update_fields().with_strips(strips);
-                if !g.colors.is_empty() {
-                    arch = arch
-                        .with_colors(g.colors.iter().map(|&c| Color::from_u32(c)))
-                        .with_radii(g.radii_m.iter().map(|&r| Radius::new_scene_units(r)));
+                if styled {
+                    arch = arch.with_colors(colors).with_radii(radii);
                 }
-                rec.send_columns(path, times(), arch.columns_of_unit_batches()?)?;
+                rec.send_columns(path, times(), arch.columns(lengths)?)?;
             }
             GeometryKind::Points => {
-                let arch = Points2D::update_fields()
-                    .with_positions(pts.iter().map(|&q| Position2D::from(screen(q))));
-                rec.send_columns(
-                    path,
-                    times(),
-                    arch.columns(std::iter::repeat_n(k, trace.len()))?,
-                )?;
+                let mut arch = Points2D::update_fields()
+                    .with_positions(g.points.iter().map(|&q| Position2D::from(screen(q))));
+                if styled {
+                    arch = arch.with_colors(colors).with_radii(radii);
+                }
+                rec.send_columns(path, times(), arch.columns(lengths)?)?;
             }
         }
     }
@@ -365,6 +385,9 @@ pub fn container(layout: &Layout) -> ContainerLike {
 pub struct RrdSummary {
     /// Entity paths of the recording (not the blueprint), with the number of rows in each.
     pub entities: std::collections::BTreeMap<String, u64>,
+    /// For each entity, its temporal (non-static) components, e.g. `Scalars:scalars`, with
+    /// their instances summed over all rows.
+    pub instances: std::collections::BTreeMap<String, std::collections::BTreeMap<String, u64>>,
     /// Timelines used by the recording's chunks.
     pub timelines: std::collections::BTreeSet<String>,
     /// Whether a blueprint is stored in the file.
@@ -395,10 +418,17 @@ pub fn read_rrd(path: &Path) -> Result<RrdSummary> {
                 }
                 let chunk =
                     rerun::log::Chunk::from_arrow_msg(&arrow).map_err(|e| err(e.to_string()))?;
-                *summary
-                    .entities
-                    .entry(chunk.entity_path().to_string())
-                    .or_default() += chunk.num_rows() as u64;
+                let entity = chunk.entity_path().to_string();
+                *summary.entities.entry(entity.clone()).or_default() += chunk.num_rows() as u64;
+                if !chunk.is_static() {
+                    use rerun::external::arrow::array::Array as _;
+                    let counts = summary.instances.entry(entity).or_default();
+                    for column in chunk.components().values() {
+                        *counts
+                            .entry(column.descriptor.component.to_string())
+                            .or_default() += column.list_array.values().len() as u64;
+                    }
+                }
                 for t in chunk.timelines().keys() {
                     summary.timelines.insert(t.to_string());
                 }

@@ -1026,12 +1026,11 @@ struct Recorder {
     force: Vec<SeriesId>,
     case: SeriesId,
     torque: [[SeriesId; 2]; 4],
-    thigh: TrackId,
-    shank: TrackId,
+    segments: TrackId,
     joints: TrackId,
     cuffs: TrackId,
-    cables: Vec<TrackId>,
-    pulls: Vec<TrackId>,
+    cables: TrackId,
+    pulls: TrackId,
     f_max: f64,
 }
 
@@ -1050,22 +1049,14 @@ impl Recorder {
         let segs = ["thigh", "knee", "shank_abs"];
         let colors = [BLUE, ORANGE, GREEN];
         let desired_colors = [rgb(120, 170, 220), rgb(255, 190, 130), rgb(140, 210, 140)];
-        // One series: entity path plots/<group>/<name>[/<which>], CSV column with its unit.
+        // One series: an instance of the plot entity plots/<group>, CSV column with its unit.
         let mut add = |group: &str, unit: &str, name: &str, which: &str, color: u32| {
-            let (path, csv, label) = if which.is_empty() {
-                (
-                    format!("plots/{group}/{name}"),
-                    format!("{name}_{unit}"),
-                    name.to_string(),
-                )
+            let (csv, label) = if which.is_empty() {
+                (format!("{name}_{unit}"), name.to_string())
             } else {
-                (
-                    format!("plots/{group}/{name}/{which}"),
-                    format!("{name}_{which}_{unit}"),
-                    format!("{name} {which}"),
-                )
+                (format!("{name}_{which}_{unit}"), format!("{name} {which}"))
             };
-            t.add_series(&path, &csv, &label, color)
+            t.add_series(&format!("plots/{group}"), &csv, &label, color)
         };
         let angle = std::array::from_fn(|i| {
             [
@@ -1100,60 +1091,32 @@ impl Recorder {
                 add("torque_nm", "nm", kinds[k], "knee", knee_colors[k]),
             ]
         });
-        let thigh = t.add_track(
-            "leg/body/thigh",
-            GeometryKind::Strip,
-            2,
-            rgb(60, 60, 200),
-            0.025,
-        );
-        let shank = t.add_track(
-            "leg/body/shank",
-            GeometryKind::Strip,
-            2,
-            rgb(60, 140, 60),
-            0.022,
+        let segments = t.add_track(
+            "leg/body/segments",
+            GeometryKind::Strip { strips: 2 },
+            4,
+            &[rgb(60, 60, 200), rgb(60, 140, 60)],
+            &[0.025, 0.022],
         );
         let joints = t.add_track(
             "leg/body/joints",
             GeometryKind::Points,
             2,
-            rgb(20, 20, 20),
-            0.03,
+            &[rgb(20, 20, 20)],
+            &[0.03],
         );
         let cuffs = t.add_track(
             "leg/body/cuffs",
             GeometryKind::Points,
             setup.cables.len(),
-            rgb(230, 200, 40),
-            0.018,
+            &[rgb(230, 200, 40)],
+            &[0.018],
         );
-        let cables = setup
-            .cables
-            .iter()
-            .map(|c| {
-                t.add_track(
-                    &format!("leg/cables/{}", c.name),
-                    GeometryKind::Strip,
-                    2,
-                    GREY,
-                    0.005,
-                )
-            })
-            .collect();
-        let pulls = setup
-            .cables
-            .iter()
-            .map(|c| {
-                t.add_track(
-                    &format!("leg/pull/{}", c.name),
-                    GeometryKind::Strip,
-                    2,
-                    GREY,
-                    0.005,
-                )
-            })
-            .collect();
+        // Cables to their anchors, and stubs along them from the cuffs, coloured by tension.
+        let n = setup.cables.len();
+        let strips = GeometryKind::Strip { strips: n };
+        let cables = t.add_track("leg/cables", strips, 2 * n, &[GREY], &[0.005]);
+        let pulls = t.add_track("leg/pull", strips, 2 * n, &[GREY], &[0.005]);
         t.statics.push(crate::trace::StaticPoints {
             path: "leg/anchors".into(),
             points: setup
@@ -1176,14 +1139,14 @@ impl Recorder {
                         Layout::Spatial2D {
                             name: "Leg (cable pulls to scale 0.3 m)".into(),
                             origin: "/leg".into(),
-                            contents: vec!["/leg/body/**".into(), "/leg/pull/**".into()],
+                            contents: vec!["/leg/body/**".into(), "/leg/pull".into()],
                         },
                         Layout::Spatial2D {
                             name: "Workspace (cables to anchors)".into(),
                             origin: "/leg".into(),
                             contents: vec![
                                 "/leg/body/**".into(),
-                                "/leg/cables/**".into(),
+                                "/leg/cables".into(),
                                 "/leg/anchors".into(),
                             ],
                         },
@@ -1240,8 +1203,7 @@ impl Recorder {
             force,
             case,
             torque,
-            thigh,
-            shank,
+            segments,
             joints,
             cuffs,
             cables,
@@ -1285,8 +1247,7 @@ impl Recorder {
             Some(f) => world.frame_position(f),
             None => world.frame_position(setup.cables[3].attachment),
         };
-        t.push_points(self.thigh, &[hip, knee]);
-        t.push_points(self.shank, &[knee, ankle]);
+        t.push_points(self.segments, &[hip, knee, knee, ankle]);
         t.push_points(self.joints, &[hip, knee]);
         let cuffs: Vec<[f64; 2]> = setup
             .cables
@@ -1295,20 +1256,20 @@ impl Recorder {
             .collect();
         t.push_points(self.cuffs, &cuffs);
         for (i, c) in setup.cables.iter().enumerate() {
-            t.push_points(self.cables[i], &[cuffs[i], world.frame_position(c.anchor)]);
+            let anchor = world.frame_position(c.anchor);
+            t.push_points(self.cables, &[cuffs[i], anchor]);
             let (color, radius) =
                 tension_style(s.cmd.forces_n[i], setup.limits[i].f_min_n, self.f_max);
-            t.push_style(self.cables[i], color, radius);
+            t.push_style(self.cables, color, radius);
             // A stub of PULL_STUB_M along the cable from the cuff, for the close-up view.
-            let anchor = world.frame_position(c.anchor);
             let (dx, dy) = (anchor[0] - cuffs[i][0], anchor[1] - cuffs[i][1]);
             let len = (dx * dx + dy * dy).sqrt().max(1e-9);
             let tip = [
                 cuffs[i][0] + PULL_STUB_M * dx / len,
                 cuffs[i][1] + PULL_STUB_M * dy / len,
             ];
-            t.push_points(self.pulls[i], &[cuffs[i], tip]);
-            t.push_style(self.pulls[i], color, radius);
+            t.push_points(self.pulls, &[cuffs[i], tip]);
+            t.push_style(self.pulls, color, radius);
         }
     }
 }
