@@ -43,6 +43,9 @@ pub fn write_rrd(trace: &Trace, app_id: &str, path: &Path) -> Result<()> {
 /// file appears under its name only after [`RrdWriter::finish`].
 pub struct RrdWriter {
     tx: Option<std::sync::mpsc::Sender<Block>>,
+    /// Blocks the worker is done with, handed back to be freed here: memory is freed by the
+    /// thread that allocated it, so the two threads never wait on each other's allocator lock.
+    done: std::sync::mpsc::Receiver<Trace>,
     worker: Option<std::thread::JoinHandle<Result<(), String>>>,
     target: std::path::PathBuf,
     file: Option<AtomicFile>,
@@ -58,21 +61,62 @@ enum Block {
 /// file moves it into place on commit.
 pub fn open_recording(path: &Path, app_id: &str) -> Result<(AtomicFile, RecordingStream)> {
     let file = AtomicFile::new(path)?;
-    let err = rr_err(path);
-    let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
-        .map_err(|e| err(format!("invalid application id '{app_id}': {e}")))?;
-    let rec = RecordingStreamBuilder::new(app)
-        .save(file.partial_path())
-        .map_err(|e| err(e.to_string()))?;
+    let rec = stream_to(file.partial_path(), path, app_id)?;
     Ok((file, rec))
 }
 
+/// A recording stream writing `partial` (errors name `target`).
+fn stream_to(partial: &Path, target: &Path, app_id: &str) -> Result<RecordingStream> {
+    let err = rr_err(target);
+    let app = rerun::external::re_log_types::ApplicationId::try_from(app_id.to_string())
+        .map_err(|e| err(format!("invalid application id '{app_id}': {e}")))?;
+    RecordingStreamBuilder::new(app)
+        .save(partial)
+        .map_err(|e| err(e.to_string()))
+}
+
+/// Gives the calling thread the lowest scheduling priority (nice 19). The recording threads
+/// Rerun spawns from it inherit it, so they run on the core the simulation leaves free and
+/// never preempt the simulation (measured: without this the simulation thread was preempted
+/// 5–17 times per 20 s run, about 8 % of its time). Linux only: there the nice value is a
+/// per-thread attribute; elsewhere the same call would slow the whole process.
+fn background_priority() {
+    #[cfg(target_os = "linux")]
+    // SAFETY: `setpriority` takes plain integers and touches no memory of ours; with
+    // `PRIO_PROCESS` and `who = 0` Linux applies it to the calling thread only. A failure
+    // leaves the priority unchanged, which is harmless.
+    unsafe {
+        libc::setpriority(libc::PRIO_PROCESS, 0, 19);
+    }
+}
+
 impl RrdWriter {
-    /// Opens `<path>.partial` for application `app_id`.
+    /// Opens `<path>.partial` for application `app_id`. The stream is opened on the worker
+    /// thread, at background priority (see [`background_priority`]), so that Rerun's own
+    /// encoding and writing threads inherit that priority.
     pub fn create(path: &Path, app_id: &str) -> Result<Self> {
-        let (file, rec) = open_recording(path, app_id)?;
+        let file = AtomicFile::new(path)?;
+        let (partial, target, app) = (
+            file.partial_path().to_path_buf(),
+            path.to_path_buf(),
+            app_id.to_string(),
+        );
         let (tx, rx) = std::sync::mpsc::channel::<Block>();
+        let (done_tx, done) = std::sync::mpsc::channel::<Trace>();
+        let (ready_tx, ready_rx) = std::sync::mpsc::sync_channel::<Result<()>>(1);
         let worker = std::thread::spawn(move || -> Result<(), String> {
+            background_priority();
+            let rec = match stream_to(&partial, &target, &app) {
+                Ok(rec) => {
+                    let _ = ready_tx.send(Ok(()));
+                    rec
+                }
+                Err(e) => {
+                    // Reported to `create` through `ready`.
+                    let _ = ready_tx.send(Err(e));
+                    return Ok(());
+                }
+            };
             let run = || -> Result<(), Dyn> {
                 // The blueprint goes out with the first block, while the run goes on, unless
                 // the trace has none yet.
@@ -88,6 +132,7 @@ impl RrdWriter {
                                 }
                             }
                             log_samples(&rec, &t, "")?;
+                            let _ = done_tx.send(t);
                         }
                         Block::Finish(layout) => {
                             if let (Some(layout), false) = (layout, blueprint_sent) {
@@ -102,8 +147,17 @@ impl RrdWriter {
             };
             run().map_err(|e| e.to_string())
         });
+        match ready_rx.recv() {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => {
+                let _ = worker.join();
+                return Err(e);
+            }
+            Err(_) => return Err(rr_err(path)("the recording worker stopped".into())),
+        }
         Ok(Self {
             tx: Some(tx),
+            done,
             worker: Some(worker),
             target: path.to_path_buf(),
             file: Some(file),
@@ -112,6 +166,8 @@ impl RrdWriter {
     }
 
     fn send(&mut self, block: Block) -> Result<()> {
+        // Free what the worker has finished with.
+        while self.done.try_recv().is_ok() {}
         let ok = self.tx.as_ref().is_some_and(|tx| tx.send(block).is_ok());
         if ok {
             Ok(())
