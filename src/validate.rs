@@ -45,10 +45,21 @@ pub struct Experiment<'a> {
     pub conservative: bool,
     /// Generalised inputs of the analytic model at (t, q, q̇).
     pub analytic_input: InputFn<'a>,
-    /// Applies the inputs at time t to the physics world for one step.
-    pub physics_input: &'a dyn Fn(f64, &mut World),
+    /// Applies the inputs at time t to the physics world for one step (shared by the physics
+    /// runs of the convergence study, which go on two threads).
+    pub physics_input: &'a (dyn Fn(f64, &mut World) + Sync),
     /// States at which to identify the engine's matrices.
     pub identification_states: Vec<(Vec<f64>, Vec<f64>)>,
+}
+
+/// What one physics run of an experiment needs, shareable between threads.
+struct PhysicsCase<'a> {
+    model: &'a PlanarModel,
+    physics: PhysicsSettings,
+    q0: &'a [f64],
+    qd0: &'a [f64],
+    duration_s: f64,
+    input: &'a (dyn Fn(f64, &mut World) + Sync),
 }
 
 /// Trajectories sampled at the base physics step.
@@ -119,13 +130,13 @@ fn to_deg(x: f64) -> f64 {
 }
 
 /// Runs the physics at step `dt`, sampling at multiples of `sample_dt`.
-fn run_physics(exp: &Experiment, dt: f64, sample_dt: f64) -> Result<Trajectory> {
+fn run_physics(exp: &PhysicsCase, dt: f64, sample_dt: f64) -> Result<Trajectory> {
     let settings = PhysicsSettings {
         dt_s: dt,
         ..exp.physics
     };
     let mut world = World::new(exp.model, &settings)?;
-    world.set_state(&exp.q0, &exp.qd0)?;
+    world.set_state(exp.q0, exp.qd0)?;
     let n = exp.q0.len();
     let steps = (exp.duration_s / dt).round() as u64;
     let every = (sample_dt / dt).round() as u64;
@@ -140,7 +151,7 @@ fn run_physics(exp: &Experiment, dt: f64, sample_dt: f64) -> Result<Trajectory> 
     };
     push(&world, 0.0, &mut out);
     for s in 0..steps {
-        (exp.physics_input)(s as f64 * dt, &mut world);
+        (exp.input)(s as f64 * dt, &mut world);
         world.step();
         if (s + 1) % every == 0 {
             push(&world, (s + 1) as f64 * dt, &mut out);
@@ -294,8 +305,34 @@ fn rel(a: f64, b: f64, scale: f64) -> f64 {
 /// Runs the whole validation.
 pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
     let dt = exp.physics.dt_s;
-    let physics = run_physics(exp, dt, dt)?;
-    let analytic = run_analytic(exp, dt, exp.reference_substeps.max(1));
+    let case = PhysicsCase {
+        model: exp.model,
+        physics: exp.physics,
+        q0: &exp.q0,
+        qd0: &exp.qd0,
+        duration_s: exp.duration_s,
+        input: exp.physics_input,
+    };
+    // With the convergence study, the finest physics run (dt/4, half of all the steps) goes on
+    // a second core while the base run, the analytic reference and the dt/2 run go here.
+    let (physics, analytic, finer) = std::thread::scope(|scope| -> Result<_> {
+        let quarter = convergence.then(|| scope.spawn(|| run_physics(&case, dt * 0.25, dt)));
+        let physics = run_physics(&case, dt, dt)?;
+        let analytic = run_analytic(exp, dt, exp.reference_substeps.max(1));
+        let finer = match quarter {
+            Some(quarter) => {
+                let half = run_physics(&case, dt * 0.5, dt)?;
+                let quarter = quarter.join().map_err(|_| {
+                    Error::Simulation(
+                        "the dt/4 physics run of the convergence study panicked".into(),
+                    )
+                })??;
+                Some([half, quarter])
+            }
+            None => None,
+        };
+        Ok((physics, analytic, finer))
+    })?;
     let n = exp.q0.len();
     let max_abs = max_diff(&physics, &analytic);
     let rms: Vec<f64> = (0..n)
@@ -326,19 +363,15 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
         let rest = exp.analytic.energy(&vec![0.0; n], &vec![0.0; n]);
         (worst, 100.0 * worst.abs() / (e0 - rest).abs().max(1e-12))
     });
-    let convergence = if convergence {
-        let errs: Vec<f64> = [1.0, 0.5, 0.25]
+    // Errors at dt, dt/2 and dt/4 against the same reference.
+    let convergence = finer.map(|[half, quarter]| {
+        let errs: Vec<f64> = [&physics, &half, &quarter]
             .iter()
-            .map(|f| -> Result<f64> {
-                let p = run_physics(exp, dt * f, dt)?;
-                Ok(max_diff(&p, &analytic).into_iter().fold(0.0, f64::max))
-            })
-            .collect::<Result<_>>()?;
+            .map(|p| max_diff(p, &analytic).into_iter().fold(0.0, f64::max))
+            .collect();
         let order = 0.5 * ((errs[0] / errs[1]).log2() + (errs[1] / errs[2]).log2());
-        Some((errs, order))
-    } else {
-        None
-    };
+        (errs, order)
+    });
 
     // Identification at sampled states.
     let printed = exp.analytic.printed();

@@ -77,8 +77,8 @@ fn stream_to(partial: &Path, target: &Path, app_id: &str) -> Result<RecordingStr
 
 /// Gives the calling thread the lowest scheduling priority (nice 19). The recording threads
 /// Rerun spawns from it inherit it, so they run on the core the simulation leaves free and
-/// never preempt the simulation (measured: without this the simulation thread was preempted
-/// 5–17 times per 20 s run, about 8 % of its time). Linux only: there the nice value is a
+/// never preempt the simulation (measured on the 20 s passive run: without it the simulation
+/// thread was preempted 2–17 times, with it 0–5). Linux only: there the nice value is a
 /// per-thread attribute; elsewhere the same call would slow the whole process.
 fn background_priority() {
     #[cfg(target_os = "linux")]
