@@ -1,13 +1,20 @@
-//! The cable leg's costs, from the floor up (`cargo bench --bench cable_leg`):
+//! What a run costs, from the floor up (`cargo bench --bench cable_leg`). For the cable leg:
 //! - `analytic_rk4_20s`: the derived Lagrangian integrated by RK4 at 1 ms on the passive run's
 //!   recorded cable forces (the floor: no rigid-body engine at all);
 //! - `bare_rapier_1000_steps`: rapier alone stepping the leg's world (no controller, no loads);
 //! - `cosim_1000_steps`: one second of the passive scenario: physics, sensors, controller,
-//!   resistive torques, no recording;
-//! - `passive_20s/simulate` and `passive_20s/simulate_and_record_rrd`: the whole 20 s passive
-//!   scenario without and with the `.rrd` (the paper reports 0.141 s for its own run);
-//! - `active_assistive_20s/simulate`: the active-assistive scenario with its streamed passive
-//!   reference.
+//!   resistive torques, no recording.
+//!
+//! For every bundled scenario (every file in `scenarios/` but the `sweep_` ones), whatever its
+//! robot:
+//! - `<scenario>/simulate` and `<scenario>/simulate_and_record_rrd`: the whole run without and
+//!   with its `.rrd` (for the passive cable leg the paper reports 0.141 s for its own run); an
+//!   active-assistive run includes its passive reference, streamed from a second thread;
+//! - `validate/<scenario>` for the `validate_` ones: the validation as `rehabsim validate` runs
+//!   it, its convergence study (physics at dt, dt/2 and dt/4) included.
+//!
+//! `benches/scenarios.sh` adds what a user sees from the command line: each bundled scenario's
+//! process wall time, real-time factor, `.rrd` size and peak memory.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use rehabsim::robots::cable_leg::{analytic_model, Setup};
@@ -21,6 +28,27 @@ fn path(p: &str) -> PathBuf {
 fn scenario(name: &str, overrides: &[&str]) -> Scenario {
     let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     Scenario::load(&path(&format!("scenarios/{name}.toml")), &o).expect("scenario")
+}
+
+/// The bundled scenario files (not the sweep files) whose names pass `keep`, sorted by name.
+fn bundled(keep: impl Fn(&str) -> bool) -> Vec<(String, Scenario)> {
+    let mut names: Vec<String> = std::fs::read_dir(path("scenarios"))
+        .expect("scenarios folder")
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            let stem = p.file_stem()?.to_str()?.to_string();
+            (p.extension()? == "toml" && !stem.starts_with("sweep_")).then_some(stem)
+        })
+        .filter(|n| keep(n))
+        .collect();
+    names.sort();
+    names
+        .into_iter()
+        .map(|n| {
+            let s = scenario(&n, &[]);
+            (n, s)
+        })
+        .collect()
 }
 
 fn benches(c: &mut Criterion) {
@@ -72,26 +100,30 @@ fn benches(c: &mut Criterion) {
         b.iter(|| one_second.simulate(false).expect("runs"))
     });
 
-    let prepared = rehabsim::robots::prepare(&s).expect("prepares");
-    let mut group = c.benchmark_group("passive_20s");
-    group.sample_size(20);
-    group.bench_function("simulate", |b| {
-        b.iter(|| prepared.simulate(false).expect("runs"))
-    });
+    // Every bundled scenario, without and with its `.rrd`; the validations as `validate` runs
+    // them (the convergence study included).
     let dir = std::env::temp_dir().join(format!("rehabsim-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
     let rrd = dir.join("bench.rrd");
-    group.bench_function("simulate_and_record_rrd", |b| {
-        b.iter(|| rehabsim::cli::run_and_record(&s, Some(&rrd), false).expect("runs"))
-    });
-    group.finish();
-    let active =
-        rehabsim::robots::prepare(&scenario("cable_leg_active_assistive", &[])).expect("prepares");
-    let mut group = c.benchmark_group("active_assistive_20s");
-    group.sample_size(20);
-    group.bench_function("simulate", |b| {
-        b.iter(|| active.simulate(false).expect("runs"))
-    });
+    for (name, s) in bundled(|n| !n.starts_with("validate_")) {
+        let prepared = rehabsim::robots::prepare(&s).expect("prepares");
+        let mut group = c.benchmark_group(name);
+        group.sample_size(20);
+        group.bench_function("simulate", |b| {
+            b.iter(|| prepared.simulate(false).expect("runs"))
+        });
+        group.bench_function("simulate_and_record_rrd", |b| {
+            b.iter(|| rehabsim::cli::run_and_record(&s, Some(&rrd), false).expect("runs"))
+        });
+        group.finish();
+    }
+    let mut group = c.benchmark_group("validate");
+    group.sample_size(10);
+    for (name, s) in bundled(|n| n.starts_with("validate_")) {
+        group.bench_function(name, |b| {
+            b.iter(|| rehabsim::robots::validate(&s).expect("validates"))
+        });
+    }
     group.finish();
     let _ = std::fs::remove_dir_all(&dir);
 }
