@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Every bundled scenario through the release binary, as a user runs it (`rehabsim run`, or
-# `rehabsim validate` for validate_*), each writing its .rrd: the median wall time of RUNS runs
+# `rehabsim validate` for validate_*), each writing its .rrd: the least and the median wall time
+# of RUNS runs
 # (default 5; the whole process, measured with bash's EPOCHREALTIME), the real-time factor
-# (scenario.duration_s over that time), the .rrd's size and the peak resident memory
+# (scenario.duration_s over the median), the .rrd's size and the peak resident memory
 # (/usr/bin/time -v's "Maximum resident set size", the largest of the runs). Prints a markdown
 # table. Usage: benches/scenarios.sh   (RUNS=9 benches/scenarios.sh for more runs)
 set -euo pipefail
@@ -13,7 +14,7 @@ runs="${RUNS:-5}"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 
-echo "| scenario | command | simulated | wall (median of $runs) | real-time factor | .rrd | peak memory |"
+echo "| scenario | command | simulated | wall, least / median of $runs | real-time factor | .rrd | peak memory |"
 echo "|---|---|---|---|---|---|---|"
 for file in scenarios/*.toml; do
   name="$(basename "$file" .toml)"
@@ -33,9 +34,11 @@ for file in scenarios/*.toml; do
     kb="$(awk -F: '/Maximum resident set size/ { gsub(/ /, "", $2); print $2 }' "$out/time")"
     if (( kb > peak_kb )); then peak_kb="$kb"; fi
   done
-  median="$(printf '%s\n' "${walls[@]}" | sort -g | awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }')"
+  sorted="$(printf '%s\n' "${walls[@]}" | sort -g)"
+  least="$(head -n 1 <<< "$sorted")"
+  median="$(awk '{ a[NR] = $1 } END { print a[int((NR + 1) / 2)] }' <<< "$sorted")"
   size="$(stat -c %s "$out/r.rrd")"
-  awk -v n="$name" -v c="$cmd" -v d="$duration" -v w="$median" -v s="$size" -v m="$peak_kb" 'BEGIN {
-    printf "| %s | %s | %g s | %.0f ms | %.0f× | %.2f MB | %.0f MB |\n", n, c, d, 1000 * w, d / w, s / 1e6, m / 1024
+  awk -v n="$name" -v c="$cmd" -v d="$duration" -v l="$least" -v w="$median" -v s="$size" -v m="$peak_kb" 'BEGIN {
+    printf "| %s | %s | %g s | %.0f / %.0f ms | %.0f× | %.2f MB | %.0f MB |\n", n, c, d, 1000 * l, 1000 * w, d / w, s / 1e6, m / 1024
   }'
 done

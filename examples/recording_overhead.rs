@@ -1,10 +1,10 @@
-//! What the `.rrd` recording adds to a run, measured in pairs: the bundled passive cable-leg
-//! scenario (20 s) is run `N` times (default 15) with its recording written to the temporary
-//! folder, each run followed by the same scenario without one, so that the slow spells of a
-//! shared machine fall on both alike. Prints the minimum and the median wall time of each and
-//! their ratio:
+//! What the `.rrd` recording adds to a run, measured in pairs: a scenario (default the bundled
+//! passive cable leg, 20 s) is run `N` times (default 15) with its recording written to the
+//! temporary folder, each run followed by the same scenario without one, so that the slow spells
+//! of a shared machine fall on both alike. Prints the minimum and the median wall time of each
+//! and their ratio:
 //!
-//! `cargo run --release --example recording_overhead [N]`
+//! `cargo run --release --example recording_overhead [N] [SCENARIO]`
 
 use std::path::Path;
 use std::time::Instant;
@@ -14,8 +14,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(n) => n.parse()?,
         None => 15,
     };
-    let scenario =
-        rehabsim::scenario::Scenario::load(Path::new("scenarios/cable_leg_passive.toml"), &[])?;
+    let file = std::env::args()
+        .nth(2)
+        .unwrap_or_else(|| "scenarios/cable_leg_passive.toml".into());
+    let scenario = rehabsim::scenario::Scenario::load(Path::new(&file), &[])?;
     let rrd = std::env::temp_dir().join(format!("rehabsim-overhead-{}.rrd", std::process::id()));
     let prepared = rehabsim::robots::prepare(&scenario)?;
     let (mut with, mut without) = (Vec::new(), Vec::new());
@@ -35,7 +37,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let (w_min, w_med) = summary(&mut with);
     let (o_min, o_med) = summary(&mut without);
-    println!("{} pairs, 20 s passive cable leg", with.len());
+    println!(
+        "{} pairs, {file} ({} s simulated)",
+        with.len(),
+        scenario.meta.duration_s
+    );
     println!(
         "with the .rrd ({:.2} MB): min {w_min:.1} ms, median {w_med:.1} ms",
         size as f64 / 1e6
