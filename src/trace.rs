@@ -381,3 +381,71 @@ pub trait TraceSink {
 
 /// Samples per block handed to a [`TraceSink`] during a run.
 pub const SINK_BLOCK: usize = 250;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A trace with two plots (three series) and a two-strip track styled per strip, `n` samples.
+    fn sample_trace(n: usize) -> (Trace, TrackId) {
+        let mut t = Trace::default();
+        let a = t.add_series("plots/a", "a1", "a1", 1);
+        let b = t.add_series("plots/b", "b1", "b1", 2);
+        let a2 = t.add_series("plots/a", "a2", "a2", 3);
+        let strips = t.add_track("leg", GeometryKind::Strip { strips: 2 }, 4, &[0], &[0.1]);
+        for k in 0..n {
+            t.begin_sample(k as f64, k as i64);
+            t.push(a, k as f64);
+            t.push(b, 10.0 + k as f64);
+            t.push(a2, 20.0 + k as f64);
+            t.push_points(strips, &[[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [2.0, 0.0]]);
+            t.push_style(strips, 100 + 2 * k as u32, 0.01);
+            t.push_style(strips, 101 + 2 * k as u32, 0.02);
+        }
+        (t, strips)
+    }
+
+    #[test]
+    fn series_sharing_a_path_are_one_group_in_declaration_order() {
+        let (t, _) = sample_trace(1);
+        let groups: Vec<(&str, Vec<&str>)> = t
+            .series_groups()
+            .into_iter()
+            .map(|(p, m)| (p, m.iter().map(|s| s.label.as_str()).collect()))
+            .collect();
+        assert_eq!(
+            groups,
+            vec![("plots/a", vec!["a1", "a2"]), ("plots/b", vec!["b1"])]
+        );
+    }
+
+    #[test]
+    fn a_slice_keeps_each_strips_style_with_its_sample() {
+        let (t, id) = sample_trace(4);
+        assert_eq!(t.check(), Ok(()));
+        let s = t.slice(1..3);
+        assert_eq!(s.check(), Ok(()));
+        let g = &s.geometry[id.0];
+        assert_eq!(g.instances(), 2);
+        assert_eq!(g.colors, vec![102, 103, 104, 105]);
+        assert_eq!(g.radii_m, vec![0.01, 0.02, 0.01, 0.02]);
+        assert_eq!(g.points.len(), 2 * 4);
+        assert_eq!(s.series[2].values, vec![21.0, 22.0]);
+    }
+
+    #[test]
+    fn a_strip_without_its_style_is_refused() {
+        let (mut t, id) = sample_trace(2);
+        t.begin_sample(2.0, 2);
+        for s in 0..3 {
+            t.push(SeriesId(s), 0.0);
+        }
+        t.push_points(id, &[[0.0, 0.0]; 4]);
+        t.push_style(id, 7, 0.01); // one style for two strips
+        let e = t.check().unwrap_err();
+        assert!(
+            e.contains("5 colours and 5 radii for 3 samples of 2 instances"),
+            "{e}"
+        );
+    }
+}
