@@ -13,6 +13,9 @@
 //! - `validate/<scenario>` for the `validate_` ones: the validation as `rehabsim validate` runs
 //!   it, its convergence study (physics at dt, dt/2 and dt/4) included.
 //!
+//! And `sweep_<n>_runs/jobs_1` and `jobs_2`: the runs of the bundled gains sweep on one thread and
+//! on two.
+//!
 //! `benches/scenarios.sh` adds what a user sees from the command line: each bundled scenario's
 //! process wall time, real-time factor, `.rrd` size and peak memory.
 
@@ -122,6 +125,22 @@ fn benches(c: &mut Criterion) {
     for (name, s) in bundled(|n| n.starts_with("validate_")) {
         group.bench_function(name, |b| {
             b.iter(|| rehabsim::robots::validate(&s).expect("validates"))
+        });
+    }
+    group.finish();
+    // A bundled sweep's runs on one thread and on two (the PNGs and tables after them are not
+    // part of this figure).
+    let (file, grids, _) =
+        rehabsim::study::read_sweep_file(&path("scenarios/sweep_cable_leg_gains.toml"))
+            .expect("sweep file")
+            .expect("a sweep file");
+    let grid = rehabsim::study::sweep_grid(&grids).expect("grid");
+    let variants = rehabsim::study::sweep_variants(&file, &grid).expect("variants");
+    let mut group = c.benchmark_group(format!("sweep_{}_runs", variants.len()));
+    group.sample_size(10);
+    for jobs in [1, 2] {
+        group.bench_function(format!("jobs_{jobs}"), |b| {
+            b.iter(|| rehabsim::study::run_all(&variants, false, jobs, &|| {}))
         });
     }
     group.finish();

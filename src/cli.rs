@@ -422,21 +422,21 @@ fn sweep(args: &SweepArgs) -> Result<()> {
             .ok()
             .and_then(|o| study::number(&o.metrics, key))
     };
-    let mut plots = 0;
-    for key in &keys {
+    // One PNG per metric that varies, drawn in parallel.
+    let draw = |key: &String| -> Result<bool> {
         let vals: Vec<f64> = results.iter().filter_map(|r| value_of(r, key)).collect();
         let varies = vals
             .iter()
             .any(|v| (v - vals[0]).abs() > 1e-12 * v.abs().max(1.0));
         if vals.is_empty() || !varies {
-            continue;
+            return Ok(false);
         }
         let file = args.out.join(format!("{key}.png"));
         match axes.as_slice() {
             [(k, xs)] => {
                 let y: Vec<Option<f64>> = results.iter().map(|r| value_of(r, key)).collect();
                 crate::plot::line_plot(&file, key, k, xs, &y, key)?;
-                plots += 1;
+                Ok(true)
             }
             [(kx, xs), (ky, ys)] => {
                 let z: Vec<Vec<Option<f64>>> = (0..xs.len())
@@ -447,11 +447,16 @@ fn sweep(args: &SweepArgs) -> Result<()> {
                     })
                     .collect();
                 crate::plot::heat_map(&file, key, kx, xs, ky, ys, &z)?;
-                plots += 1;
+                Ok(true)
             }
-            _ => {}
+            _ => Ok(false),
         }
-    }
+    };
+    let drawn: Vec<bool> = study::in_pool(jobs(args.jobs), || {
+        use rayon::prelude::*;
+        keys.par_iter().map(draw).collect::<Result<_>>()
+    })?;
+    let plots = drawn.iter().filter(|&&d| d).count();
     emit(&summary);
     emit(&format!(
         "wrote {}/results.csv, summary.md and {plots} plots\n",

@@ -178,12 +178,18 @@ pub fn run_all(
             output,
         }
     };
+    in_pool(jobs, || variants.par_iter().map(run).collect())
+}
+
+/// Runs `work` on a pool of `jobs` threads (rayon's parallel iterators inside it use them), or
+/// on rayon's global pool if a pool cannot be made.
+pub fn in_pool<R: Send>(jobs: usize, work: impl FnOnce() -> R + Send) -> R {
     match rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
     {
-        Ok(pool) => pool.install(|| variants.par_iter().map(run).collect()),
-        Err(_) => variants.iter().map(run).collect(),
+        Ok(pool) => pool.install(work),
+        Err(_) => work(),
     }
 }
 
