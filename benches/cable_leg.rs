@@ -3,7 +3,9 @@
 //!   recorded cable forces (the floor: no rigid-body engine at all);
 //! - `bare_rapier_1000_steps`: rapier alone stepping the leg's world (no controller, no loads);
 //! - `cosim_1000_steps`: one second of the passive scenario: physics, sensors, controller,
-//!   resistive torques, no recording.
+//!   resistive torques, no recording;
+//! - `cosim_active_assistive_1000_steps`: the same with the patient model of Appendix B, its
+//!   passive reference simulated on a second thread.
 //!
 //! For every bundled scenario (every file in `scenarios/` but the `sweep_` ones), whatever its
 //! robot:
@@ -101,6 +103,14 @@ fn benches(c: &mut Criterion) {
             .expect("prepares");
     c.bench_function("cosim_1000_steps", |b| {
         b.iter(|| one_second.simulate(false).expect("runs"))
+    });
+    let one_second_active = rehabsim::robots::prepare(&scenario(
+        "cable_leg_active_assistive",
+        &["scenario.duration_s=1"],
+    ))
+    .expect("prepares");
+    c.bench_function("cosim_active_assistive_1000_steps", |b| {
+        b.iter(|| one_second_active.simulate(false).expect("runs"))
     });
 
     // Every bundled scenario, without and with its `.rrd`; the validations as `validate` runs
