@@ -442,7 +442,7 @@ mod tests {
         }
         t.push_points(id, &[[0.0, 0.0]; 4]);
         t.push_style(id, 7, 0.01); // one style for two strips
-        let e = t.check().unwrap_err();
+        let e = t.check().err().unwrap_or_default();
         assert!(
             e.contains("5 colours and 5 radii for 3 samples of 2 instances"),
             "{e}"
