@@ -110,7 +110,10 @@ fn benches(c: &mut Criterion) {
     ))
     .expect("prepares");
     c.bench_function("cosim_active_assistive_1000_steps", |b| {
-        b.iter(|| one_second_active.simulate(false).expect("runs"))
+        b.iter(|| {
+            rehabsim::robots::forget_kept();
+            one_second_active.simulate(false).expect("runs")
+        })
     });
 
     // Every bundled scenario, without and with its `.rrd`; the validations as `validate` runs
@@ -122,11 +125,19 @@ fn benches(c: &mut Criterion) {
         let prepared = rehabsim::robots::prepare(&s).expect("prepares");
         let mut group = c.benchmark_group(name);
         group.sample_size(20);
+        // Each iteration as in a fresh process: nothing kept from the previous one (an
+        // active-assistive run would otherwise replay its passive reference).
         group.bench_function("simulate", |b| {
-            b.iter(|| prepared.simulate(false).expect("runs"))
+            b.iter(|| {
+                rehabsim::robots::forget_kept();
+                prepared.simulate(false).expect("runs")
+            })
         });
         group.bench_function("simulate_and_record_rrd", |b| {
-            b.iter(|| rehabsim::cli::run_and_record(&s, Some(&rrd), false).expect("runs"))
+            b.iter(|| {
+                rehabsim::robots::forget_kept();
+                rehabsim::cli::run_and_record(&s, Some(&rrd), false).expect("runs")
+            })
         });
         group.finish();
     }

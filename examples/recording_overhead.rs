@@ -22,9 +22,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let prepared = rehabsim::robots::prepare(&scenario)?;
     let (mut with, mut without) = (Vec::new(), Vec::new());
     for _ in 0..pairs.max(1) {
+        // As in a fresh process: nothing kept from the previous run.
+        rehabsim::robots::forget_kept();
         let t = Instant::now();
         rehabsim::cli::run_and_record(&scenario, Some(&rrd), false)?;
         with.push(t.elapsed().as_secs_f64() * 1e3);
+        rehabsim::robots::forget_kept();
         let t = Instant::now();
         prepared.simulate(false)?;
         without.push(t.elapsed().as_secs_f64() * 1e3);

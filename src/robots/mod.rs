@@ -82,6 +82,12 @@ pub fn simulate(scenario: &Scenario, trace: bool) -> Result<RunOutput> {
     prepare(scenario)?.simulate(trace)
 }
 
+/// Forgets what runs in this process have kept for later runs (the cable leg's passive
+/// references), so that the next run costs what it costs in a fresh process.
+pub fn forget_kept() {
+    cable_leg::references::forget();
+}
+
 /// Robots with an analytic model that `rehabsim validate` can compare against the physics.
 pub const VALIDATABLE: &[&str] = &["cable_leg"];
 

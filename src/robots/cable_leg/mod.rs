@@ -22,6 +22,12 @@
 //! in lockstep: it streams τ_d(k) = B f of every control step to the patient of Appendix B, who
 //! needs τ_d(k) and τ_d(k − 1) only. The results are those of running the two one after the
 //! other; the wall time is that of one run on a 2-core machine.
+//!
+//! The passive run reads nothing of `[patient]`, so the runs of a sweep or comparison that differ
+//! only there (patients, efforts) share one: each reference simulated in full is kept in memory
+//! (the last [`references::KEPT`]), keyed by the rest of the scenario and the model, and a later
+//! run with the same key replays it instead of simulating it again. The passive run is
+//! deterministic in its key, so a replayed reference is bit-identical to a simulated one.
 
 pub mod config;
 pub mod controller;
@@ -419,25 +425,57 @@ impl Setup {
         })
     }
 
-    /// Runs `main` with the passive reference of this scenario streamed to it: the passive run
-    /// goes on another thread, one control step at a time, so the two runs overlap on two cores
+    /// Runs `main` with the passive reference of this scenario: replayed if this process has
+    /// simulated it already (see the module notes), otherwise streamed from the passive run going
+    /// on another thread, one control step at a time, so that the two runs overlap on two cores
     /// (the patient at step k needs the reference at k and k − 1 only).
     fn with_streamed_reference(
         &self,
         main: impl FnOnce(patient::Reference) -> Result<SimOut>,
     ) -> Result<SimOut> {
+        let key = self.reference_key();
+        if let Some(known) = references::get(&key) {
+            return main(patient::Reference::recorded(known.to_vec()));
+        }
         std::thread::scope(|scope| {
             let (tx, rx) = std::sync::mpsc::channel();
-            let passive = scope.spawn(move || self.simulate_feeding(None, false, None, Some(tx)));
+            let passive = scope.spawn(move || {
+                let mut fed = Vec::with_capacity(self.control_steps());
+                let mut feed = |v: [f64; 2]| {
+                    fed.push(v);
+                    // A closed receiver means the main run stopped; it reports why.
+                    let _ = tx.send(v);
+                };
+                let out = self.simulate_feeding(None, false, None, Some(&mut feed))?;
+                Ok::<_, Error>((out.incomplete.is_none(), fed))
+            });
             let out = main(patient::Reference::streamed(rx));
             match passive.join() {
-                Ok(Ok(_)) => out,
+                Ok(Ok((complete, fed))) => {
+                    if complete {
+                        references::put(key, fed);
+                    }
+                    out
+                }
                 Ok(Err(e)) => Err(e),
                 Err(_) => Err(Error::Simulation(
                     "the passive reference run panicked".into(),
                 )),
             }
         })
+    }
+
+    /// What the passive reference run depends on: every setting but `[patient]`, and the
+    /// model (Rust's `Debug` prints every number so that it reads back exactly).
+    fn reference_key(&self) -> String {
+        let mut file = self.file.clone();
+        file.patient = config::PatientSection::default();
+        format!("{file:?}\n{:?}", self.model)
+    }
+
+    /// Control steps in the run.
+    fn control_steps(&self) -> usize {
+        (self.total_steps / self.steps_per_control.max(1)) as usize + 1
     }
 
     /// One simulation. `reference`: the passive run's cable torques (active-assistive mode).
@@ -450,14 +488,14 @@ impl Setup {
         self.simulate_feeding(reference, keep_trace, sink, None)
     }
 
-    /// One simulation that also sends its cable torques, control step by control step, to
+    /// One simulation that also hands its cable torques, control step by control step, to
     /// `feed` (a passive reference for an active-assistive run).
     fn simulate_feeding(
         &self,
         reference: Option<patient::Reference>,
         keep_trace: bool,
         mut sink: Option<&mut dyn TraceSink>,
-        feed: Option<std::sync::mpsc::Sender<[f64; 2]>>,
+        mut feed: Option<&mut dyn FnMut([f64; 2])>,
     ) -> Result<SimOut> {
         let mut world = World::new(&self.model, &self.physics)?;
         let init = &self.file.initial;
@@ -571,9 +609,8 @@ impl Setup {
                     net.x + noise.draw(noise.torque),
                     net.y + noise.draw(noise.torque),
                 ]);
-                if let Some(feed) = &feed {
-                    // A closed receiver means the main run stopped; it reports why.
-                    let _ = feed.send([q_cable.x, q_cable.y]);
+                if let Some(feed) = feed.as_mut() {
+                    feed([q_cable.x, q_cable.y]);
                 }
                 forces_log.push(forces);
                 patient_log.push(tau_p);
@@ -1291,4 +1328,53 @@ fn tension_style(f: f64, f_min: f64, f_max: f64) -> (u32, f32) {
         rgb(lerp(255.0, 200.0, u), lerp(140.0, 0.0, u), 0)
     };
     (color, (0.004 + 0.016 * x) as f32)
+}
+
+/// The passive references this process has simulated (see the module notes).
+pub mod references {
+    use std::collections::VecDeque;
+    use std::sync::{Arc, Mutex};
+
+    /// How many references are kept (about 32 kB each for a 20 s run at T = 10 ms).
+    pub const KEPT: usize = 16;
+
+    /// τ_d per control step, shared.
+    type Torques = Arc<[[f64; 2]]>;
+
+    static KNOWN: Mutex<VecDeque<(String, Torques)>> = Mutex::new(VecDeque::new());
+
+    /// The reference simulated under `key`, if kept.
+    pub(super) fn get(key: &str) -> Option<Torques> {
+        let known = KNOWN.lock().ok()?;
+        known
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| Arc::clone(v))
+    }
+
+    /// Keeps `values` under `key`, forgetting the oldest beyond [`KEPT`].
+    pub(super) fn put(key: String, values: Vec<[f64; 2]>) {
+        if let Ok(mut known) = KNOWN.lock() {
+            if known.iter().any(|(k, _)| *k == key) {
+                return;
+            }
+            known.push_back((key, values.into()));
+            while known.len() > KEPT {
+                known.pop_front();
+            }
+        }
+    }
+
+    /// How many references are kept now.
+    pub fn kept() -> usize {
+        KNOWN.lock().map(|k| k.len()).unwrap_or(0)
+    }
+
+    /// Forgets every reference, so that the next active-assistive run simulates its own (as a
+    /// run in a fresh process does; the benchmarks measure that).
+    pub fn forget() {
+        if let Ok(mut known) = KNOWN.lock() {
+            known.clear();
+        }
+    }
 }
