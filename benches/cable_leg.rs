@@ -68,15 +68,15 @@ fn benches(c: &mut Criterion) {
     let leg = analytic_model(&setup.model, &frames, 9.81).expect("leg");
     c.bench_function("analytic_rk4_20s", |b| {
         b.iter(|| {
-            let mut x = [0.0f64; 4];
+            let mut x = vec![0.0f64; 4];
             for (k, f) in inputs.forces_n.iter().enumerate() {
                 for sub in 0..10 {
                     let t = (k * 10 + sub) as f64 * 1e-3;
-                    let rhs = |_t: f64, y: &[f64; 4]| {
+                    let rhs = |_t: f64, y: &[f64]| {
                         let q = [y[0], y[1]];
                         let tau = leg.cable_jacobian(&q) * nalgebra::Vector4::from(*f);
                         let a = leg.acceleration(&q, &[y[2], y[3]], &tau);
-                        [y[2], y[3], a.x, a.y]
+                        vec![y[2], y[3], a.x, a.y]
                     };
                     x = rehabsim::analytic::rk4_step(&rhs, t, &x, 1e-3);
                 }

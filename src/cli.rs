@@ -403,19 +403,7 @@ fn sweep(args: &SweepArgs) -> Result<()> {
         .write_all(study::sweep_csv(&results).as_bytes())?;
     let summary = study::sweep_summary(&results, &metric);
     AtomicFile::new(&args.out.join("summary.md"))?.write_all(summary.as_bytes())?;
-    let axes: Vec<(String, Vec<String>)> = grids
-        .iter()
-        .filter_map(|g| g.split_once('='))
-        .map(|(k, v)| {
-            (
-                k.trim().to_string(),
-                v.split(',')
-                    .map(|s| s.trim().to_string())
-                    .filter(|s| !s.is_empty())
-                    .collect(),
-            )
-        })
-        .collect();
+    let axes = study::sweep_axes(&grids)?;
     let value_of = |r: &study::RunResult, key: &str| -> Option<f64> {
         r.output
             .as_ref()

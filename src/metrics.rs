@@ -42,6 +42,14 @@ impl Metrics {
         })
     }
 
+    /// Looks a label up.
+    pub fn get_text(&self, key: &str) -> Option<&str> {
+        self.0.iter().find_map(|(k, v)| match v {
+            MetricValue::Text(t) if k == key => Some(t.as_str()),
+            _ => None,
+        })
+    }
+
     /// Looks up one entry of a per-name metric.
     pub fn get_named(&self, key: &str, name: &str) -> Option<f64> {
         self.0.iter().find_map(|(k, v)| match v {

@@ -9,7 +9,7 @@
 //! - [`sweep_grid`] expands `--grid KEY=V1,V2,...` options into the Cartesian product.
 
 use crate::error::{Error, Result};
-use crate::metrics::{fmt, MetricValue, Metrics};
+use crate::metrics::{fmt, Metrics};
 use crate::robots::{self, RunOutput};
 use crate::scenario::Scenario;
 use crate::trace::Layout;
@@ -102,8 +102,8 @@ fn dedupe(v: &mut [Variant]) {
     }
 }
 
-/// Expands `KEY=V1,V2,...` grids into their Cartesian product of override sets.
-pub fn sweep_grid(grids: &[String]) -> Result<Vec<Vec<(String, String)>>> {
+/// The axes of `KEY=V1,V2,...` grids: each key with its values.
+pub fn sweep_axes(grids: &[String]) -> Result<Vec<(String, Vec<String>)>> {
     let mut axes = Vec::new();
     for g in grids {
         let (k, vs) = split(g)?;
@@ -120,6 +120,12 @@ pub fn sweep_grid(grids: &[String]) -> Result<Vec<Vec<(String, String)>>> {
         }
         axes.push((k, values));
     }
+    Ok(axes)
+}
+
+/// Expands `KEY=V1,V2,...` grids into their Cartesian product of override sets.
+pub fn sweep_grid(grids: &[String]) -> Result<Vec<Vec<(String, String)>>> {
+    let axes = sweep_axes(grids)?;
     let mut product: Vec<Vec<(String, String)>> = vec![Vec::new()];
     for (k, values) in &axes {
         product = product
@@ -216,10 +222,7 @@ fn value(m: &Metrics, key: &str) -> Option<String> {
 pub fn number(m: &Metrics, key: &str) -> Option<f64> {
     match key.split_once('.') {
         Some((k, n)) => m.get_named(k, n),
-        None => m.0.iter().find_map(|(k, v)| match v {
-            MetricValue::Number(x) if k == key => Some(*x),
-            _ => None,
-        }),
+        None => m.get(key),
     }
 }
 
@@ -478,10 +481,9 @@ pub fn sweep_summary(results: &[RunResult], ranking: &str) -> String {
     let classes: Vec<(&str, String)> = ok
         .iter()
         .filter_map(|(r, o)| {
-            o.metrics.0.iter().find_map(|(k, v)| match v {
-                MetricValue::Text(t) if k == "classification" => Some((r.name.as_str(), t.clone())),
-                _ => None,
-            })
+            o.metrics
+                .get_text("classification")
+                .map(|c| (r.name.as_str(), c.to_string()))
         })
         .collect();
     if !classes.is_empty() {

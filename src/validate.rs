@@ -184,27 +184,13 @@ fn run_analytic(exp: &Experiment, sample_dt: f64, substeps: usize) -> Trajectory
     for s in 0..steps {
         for k in 0..substeps {
             let t = s as f64 * sample_dt + k as f64 * h;
-            x = rk4_vec(&f, t, &x, h);
+            x = crate::analytic::rk4_step(&f, t, &x, h);
         }
         out.t.push((s + 1) as f64 * sample_dt);
         out.q.push(x[..n].to_vec());
         out.qd.push(x[n..].to_vec());
     }
     out
-}
-
-/// One RK4 step of a system of any size (the analytic models' state is (q, q̇)).
-fn rk4_vec(f: &dyn Fn(f64, &[f64]) -> Vec<f64>, t: f64, x: &[f64], h: f64) -> Vec<f64> {
-    let add = |a: &[f64], b: &[f64], s: f64| -> Vec<f64> {
-        a.iter().zip(b).map(|(x, y)| x + s * y).collect()
-    };
-    let k1 = f(t, x);
-    let k2 = f(t + 0.5 * h, &add(x, &k1, 0.5 * h));
-    let k3 = f(t + 0.5 * h, &add(x, &k2, 0.5 * h));
-    let k4 = f(t + h, &add(x, &k3, h));
-    (0..x.len())
-        .map(|i| x[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
-        .collect()
 }
 
 fn max_diff(a: &Trajectory, b: &Trajectory) -> Vec<f64> {

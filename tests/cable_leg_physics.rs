@@ -108,11 +108,11 @@ fn free_swing_matches_rk4_of_the_lagrangian_within_0_06_deg() {
     let mut world = World::new(&model, &PhysicsSettings::default()).unwrap();
     let q0 = [30f64.to_radians(), 20f64.to_radians()];
     world.set_state(&q0, &[0.0, 0.0]).unwrap();
-    let f = |_t: f64, x: &[f64; 4]| {
+    let f = |_t: f64, x: &[f64]| {
         let a = leg.acceleration(&[x[0], x[1]], &[x[2], x[3]], &nalgebra::Vector2::zeros());
-        [x[2], x[3], a.x, a.y]
+        vec![x[2], x[3], a.x, a.y]
     };
-    let mut x = [q0[0], q0[1], 0.0, 0.0];
+    let mut x = vec![q0[0], q0[1], 0.0, 0.0];
     let e0 = leg.energy(&q0, &[0.0, 0.0]);
     let (mut max_err, mut max_drift) = ([0.0f64; 2], 0.0f64);
     let (mut q, mut qd) = ([0.0; 2], [0.0; 2]);

@@ -92,8 +92,8 @@ pub struct Setup {
 
 const TOL: f64 = 1e-9;
 
-/// Memory a recorded control step holds (46 series, 26 points, 8 styles), bytes; measured
-/// from the trace's vectors.
+/// Memory a recorded control step holds (31 series, 26 points, 8 styles, and the forces and
+/// patient logs), bytes, with room to spare.
 const TRACE_BYTES_PER_SAMPLE: f64 = 900.0;
 /// The most memory a recording may hold, bytes.
 const TRACE_MEMORY_LIMIT_BYTES: f64 = 4e9;
@@ -377,7 +377,7 @@ impl Setup {
     /// the trace when `keep_trace` or a `sink` is given; the sink gets it in blocks as it grows.
     pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         if keep_trace || sink.is_some() {
-            let samples = self.total_steps / self.steps_per_control + 1;
+            let samples = self.control_steps();
             let bytes = samples as f64 * TRACE_BYTES_PER_SAMPLE;
             if bytes > TRACE_MEMORY_LIMIT_BYTES {
                 return Err(Error::Simulation(format!(
@@ -387,12 +387,7 @@ impl Setup {
                 )));
             }
         }
-        let out = match self.file.patient.mode {
-            Mode::Passive => self.simulate(None, keep_trace, sink)?,
-            Mode::ActiveAssistive => {
-                self.with_streamed_reference(|r| self.simulate(Some(r), keep_trace, sink))?
-            }
-        };
+        let out = self.simulate_mode(keep_trace, sink)?;
         Ok(RunOutput {
             scenario: self.file.scenario.name.clone(),
             robot: "cable_leg".into(),
@@ -413,16 +408,22 @@ impl Setup {
     /// Runs the scenario and returns its inputs per control step: the cable tensions and the
     /// patient's torques (for replaying them open loop).
     pub fn record_inputs(&self) -> Result<RecordedInputs> {
-        let out = match self.file.patient.mode {
-            Mode::Passive => self.simulate(None, false, None)?,
-            Mode::ActiveAssistive => {
-                self.with_streamed_reference(|r| self.simulate(Some(r), false, None))?
-            }
-        };
+        let out = self.simulate_mode(false, None)?;
         Ok(RecordedInputs {
             forces_n: out.forces,
             patient_nm: out.patient,
         })
+    }
+
+    /// The scenario in its mode: alone when passive, with its passive reference when
+    /// active-assistive.
+    fn simulate_mode(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<SimOut> {
+        match self.file.patient.mode {
+            Mode::Passive => self.simulate(None, keep_trace, sink),
+            Mode::ActiveAssistive => {
+                self.with_streamed_reference(|r| self.simulate(Some(r), keep_trace, sink))
+            }
+        }
     }
 
     /// Runs `main` with the passive reference of this scenario: replayed if this process has
