@@ -135,9 +135,18 @@ pub struct Timed {
     pub wall_time_s: f64,
 }
 
-/// Runs a prepared scenario and writes its recording; times both.
+/// Prepares a scenario, runs it and writes its recording; times the run and the recording.
 pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool) -> Result<Timed> {
-    let prepared = robots::prepare(scenario)?;
+    record_prepared(&robots::prepare(scenario)?, scenario, rrd, keep_trace)
+}
+
+/// Runs a prepared scenario and writes its recording; times both.
+pub fn record_prepared(
+    prepared: &robots::Prepared,
+    scenario: &Scenario,
+    rrd: Option<&Path>,
+    keep_trace: bool,
+) -> Result<Timed> {
     let app = format!("rehabsim/{}", scenario.meta.name);
     let mut writer = rrd
         .map(|p| record::rerun::RrdWriter::create(p, &app))
@@ -172,33 +181,41 @@ pub fn json_report(t: &Timed) -> serde_json::Value {
     v
 }
 
+/// The recording to write: `--rrd FILE`, none with `--no-rrd`, else `<scenario name>.rrd` when
+/// `by_default`.
+fn rrd_path(args: &RunArgs, scenario: &Scenario, by_default: bool) -> Option<PathBuf> {
+    match (&args.rrd, args.no_rrd) {
+        (Some(p), _) => Some(p.clone()),
+        (None, true) => None,
+        (None, false) if by_default => Some(PathBuf::from(format!("{}.rrd", scenario.meta.name))),
+        (None, false) => None,
+    }
+}
+
+/// Writes `value` as pretty JSON to `path`, atomically.
+fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Error::Write {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
+    AtomicFile::new(path)?.write_all(text.as_bytes())
+}
+
 fn run(args: &RunArgs) -> Result<()> {
     let scenario = Scenario::load(&args.scenario, &args.set)?;
     // Fail on unwritable outputs before spending time on the simulation.
     for p in [&args.json, &args.csv].into_iter().flatten() {
         AtomicFile::new(p)?;
     }
-    let prepared_records = robots::prepare(&scenario)?.record_by_default();
-    let rrd = match (&args.rrd, args.no_rrd) {
-        (Some(p), _) => Some(p.clone()),
-        (None, true) => None,
-        (None, false) if prepared_records => {
-            Some(PathBuf::from(format!("{}.rrd", scenario.meta.name)))
-        }
-        (None, false) => None,
-    };
-    let timed = run_and_record(&scenario, rrd.as_deref(), args.csv.is_some())?;
+    let prepared = robots::prepare(&scenario)?;
+    let rrd = rrd_path(args, &scenario, prepared.record_by_default());
+    let timed = record_prepared(&prepared, &scenario, rrd.as_deref(), args.csv.is_some())?;
     emit(&table(&timed));
     if let Some(p) = &rrd {
         emit(&format!("recording: {}\n", p.display()));
     }
     if let Some(p) = &args.json {
-        let text =
-            serde_json::to_string_pretty(&json_report(&timed)).map_err(|e| Error::Write {
-                path: p.clone(),
-                message: e.to_string(),
-            })?;
-        AtomicFile::new(p)?.write_all(text.as_bytes())?;
+        write_json(p, &json_report(&timed))?;
     }
     if let Some(p) = &args.csv {
         record::csv::write_csv(&timed.output.trace, timed.output.incomplete.as_deref(), p)?;
@@ -258,11 +275,7 @@ pub fn table(t: &Timed) -> String {
 
 fn validate(args: &RunArgs) -> Result<()> {
     let scenario = Scenario::load(&args.scenario, &args.set)?;
-    let rrd = match (&args.rrd, args.no_rrd) {
-        (Some(p), _) => Some(p.clone()),
-        (None, true) => None,
-        (None, false) => Some(PathBuf::from(format!("{}.rrd", scenario.meta.name))),
-    };
+    let rrd = rrd_path(args, &scenario, true);
     for p in [&args.json, &args.csv, &rrd].into_iter().flatten() {
         AtomicFile::new(p)?;
     }
@@ -277,11 +290,7 @@ fn validate(args: &RunArgs) -> Result<()> {
         emit(&format!("recording: {}\n", p.display()));
     }
     if let Some(p) = &args.json {
-        let text = serde_json::to_string_pretty(&report.to_json()).map_err(|e| Error::Write {
-            path: p.clone(),
-            message: e.to_string(),
-        })?;
-        AtomicFile::new(p)?.write_all(text.as_bytes())?;
+        write_json(p, &report.to_json())?;
     }
     if let Some(p) = &args.csv {
         AtomicFile::new(p)?.write_all(report.to_csv().as_bytes())?;

@@ -339,7 +339,9 @@ impl World {
         let len = dx.hypot(dy);
         if len > 0.0 {
             let f = tension_n.max(0.0);
-            self.apply_force_at_frame(cuff, [f * dx / len, f * dy / len]);
+            // At the cuff position just computed (not looked up again).
+            let link = self.frames[cuff].0;
+            self.apply_force_at_point(link, [f * dx / len, f * dy / len], a);
         }
     }
 
