@@ -99,14 +99,14 @@ fn benches(c: &mut Criterion) {
         )
     });
     let one_second =
-        rehabsim::robots::prepare(&scenario("cable_leg_passive", &["scenario.duration_s=1"]))
+        rehabsim::robots::prepare(&scenario("cable_leg_passive", &["scenario.duration_s=1", "metrics.steady_state_from_s=0.5"]))
             .expect("prepares");
     c.bench_function("cosim_1000_steps", |b| {
         b.iter(|| one_second.simulate(false).expect("runs"))
     });
     let one_second_active = rehabsim::robots::prepare(&scenario(
         "cable_leg_active_assistive",
-        &["scenario.duration_s=1"],
+        &["scenario.duration_s=1", "metrics.steady_state_from_s=0.5"],
     ))
     .expect("prepares");
     c.bench_function("cosim_active_assistive_1000_steps", |b| {

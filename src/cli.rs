@@ -137,12 +137,12 @@ pub struct Timed {
 
 /// Prepares a scenario, runs it and writes its recording; times the run and the recording.
 pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool) -> Result<Timed> {
-    record_prepared(&robots::prepare(scenario)?, scenario, rrd, keep_trace)
+    record_prepared(robots::prepare(scenario)?.as_ref(), scenario, rrd, keep_trace)
 }
 
 /// Runs a prepared scenario and writes its recording; times both.
 pub fn record_prepared(
-    prepared: &robots::Prepared,
+    prepared: &dyn robots::Prepared,
     scenario: &Scenario,
     rrd: Option<&Path>,
     keep_trace: bool,
@@ -155,7 +155,7 @@ pub fn record_prepared(
     let sink = writer
         .as_mut()
         .map(|w| w as &mut dyn crate::trace::TraceSink);
-    let output = prepared.simulate_into(keep_trace || rrd.is_some(), sink)?;
+    let output = prepared.run(keep_trace || rrd.is_some(), sink)?;
     if let Some(w) = writer {
         w.finish(&output.trace)?;
     }
@@ -209,7 +209,12 @@ fn run(args: &RunArgs) -> Result<()> {
     }
     let prepared = robots::prepare(&scenario)?;
     let rrd = rrd_path(args, &scenario, prepared.record_by_default());
-    let timed = record_prepared(&prepared, &scenario, rrd.as_deref(), args.csv.is_some())?;
+    let timed = record_prepared(
+        prepared.as_ref(),
+        &scenario,
+        rrd.as_deref(),
+        args.csv.is_some(),
+    )?;
     emit(&table(&timed));
     if let Some(p) = &rrd {
         emit(&format!("recording: {}\n", p.display()));

@@ -8,7 +8,10 @@
 //! - [`model`]: URDF → immutable planar model (bodies, joints, frames). The `mjModel`.
 //! - [`physics`]: the run's state, a rapier multibody world built from the model. The `mjData`.
 //! - [`scenario`]: TOML scenario files, shared sections and `--set` overrides.
-//! - [`robots`]: one module per robot (model assembly, controller, patient, metrics).
+//! - [`cosim`]: the co-simulation loop every robot runs through (physics, sensors, a
+//!   controller behind its port, zero-order hold), and what every robot's run shares.
+//! - [`robots`]: one module per robot (model assembly, controller, patient, metrics), behind
+//!   one interface ([`robots::Robot`]).
 //! - [`trace`], [`metrics`], [`record`]: observers of a run and their file writers.
 //! - [`analytic`]: integrators for the papers' models, independent of rapier.
 //! - [`validate`]: analytic models against the physics, robot-generic.
@@ -18,6 +21,7 @@
 
 pub mod analytic;
 pub mod cli;
+pub mod cosim;
 pub mod error;
 pub mod interrupt;
 pub mod metrics;

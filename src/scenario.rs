@@ -39,8 +39,11 @@ pub struct PhysicsSection {
     pub solver_iterations: usize,
     /// Gravity along URDF −z, m/s² (default 9.81).
     pub gravity_mps2: f64,
-    /// A joint faster than this is a diverged run: it stops with an error, rad/s (default 100).
+    /// A revolute joint faster than this is a diverged run: it stops with an error, rad/s
+    /// (default 100).
     pub max_joint_speed_radps: f64,
+    /// A prismatic joint faster than this is a diverged run, m/s (default 10).
+    pub max_joint_speed_mps: f64,
 }
 
 impl Default for PhysicsSection {
@@ -50,6 +53,7 @@ impl Default for PhysicsSection {
             solver_iterations: 4,
             gravity_mps2: 9.81,
             max_joint_speed_radps: 100.0,
+            max_joint_speed_mps: 10.0,
         }
     }
 }
@@ -247,16 +251,46 @@ impl Scenario {
                 "physics.gravity_mps2 must be finite",
             ));
         }
-        if physics.max_joint_speed_radps.is_nan() || physics.max_joint_speed_radps <= 0.0 {
-            return Err(self.error_at(
-                "physics.max_joint_speed_radps",
-                format!(
-                    "physics.max_joint_speed_radps must be positive, got {}",
-                    physics.max_joint_speed_radps
-                ),
-            ));
+        for (key, v) in [
+            ("max_joint_speed_radps", physics.max_joint_speed_radps),
+            ("max_joint_speed_mps", physics.max_joint_speed_mps),
+        ] {
+            if v.is_nan() || v <= 0.0 {
+                return Err(self.error_at(
+                    &format!("physics.{key}"),
+                    format!("physics.{key} must be positive, got {v}"),
+                ));
+            }
         }
         Ok(())
+    }
+
+    /// Loads the URDF file `path` that the scenario names under `key` (e.g. `model.urdf`); an
+    /// error names the scenario, the key and the file.
+    pub fn load_urdf(&self, key: &str, path: &str) -> Result<crate::model::PlanarModel> {
+        crate::model::urdf::load_file(&self.resolve(path))
+            .map_err(|e| self.error_at(key, format!("{key} = \"{path}\": {e}")))
+    }
+
+    /// A number that must be finite and lie in `range`; an error names the key.
+    pub fn check_range(
+        &self,
+        key: &str,
+        value: f64,
+        range: std::ops::Range<f64>,
+        what: &str,
+    ) -> Result<()> {
+        if value.is_finite() && range.contains(&value) {
+            Ok(())
+        } else {
+            Err(self.error_at(
+                key,
+                format!(
+                    "{key} must be {what} in [{}, {}), got {value}",
+                    range.start, range.end
+                ),
+            ))
+        }
     }
 }
 

@@ -65,9 +65,15 @@ fn id(s: String) -> String {
     s
 }
 
+/// The scenario shortened to `duration` seconds, its steady-state window from 0.
+fn short(s: String, duration: &str) -> String {
+    s.replace("duration_s = 20.0", &format!("duration_s = {duration}"))
+        .replace("steady_state_from_s = 2.0", "steady_state_from_s = 0.0")
+}
+
 #[test]
 fn a_good_run_succeeds_and_writes_every_output() {
-    let c = Case::new(|s| s.replace("duration_s = 20.0", "duration_s = 0.5"), id);
+    let c = Case::new(|s| short(s, "0.5"), id);
     let (code, stderr) = c.run(&[]);
     assert_eq!(code, 0, "{stderr}");
     for f in ["out.rrd", "out.json", "out.csv"] {
@@ -173,7 +179,7 @@ fn unknown_robot() {
 
 #[test]
 fn unwritable_output() {
-    let c = Case::new(|s| s.replace("duration_s = 20.0", "duration_s = 0.2"), id);
+    let c = Case::new(|s| short(s, "0.2"), id);
     let out = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
         .current_dir(c.dir.path())
         .arg("run")

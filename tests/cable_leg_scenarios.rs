@@ -79,7 +79,7 @@ fn same_scenario_and_seed_give_bit_identical_results() {
         "scenario.duration_s=3",
         "sensors.angle_noise_rad=0.001",
         "sensors.torque_noise_nm=0.05",
-        "controller.estimate_tolerance=0.05",
+        "controller.model_parameter_error=0.05",
     ];
     let a = run("cable_leg_active_assistive", &set, true);
     let b = run("cable_leg_active_assistive", &set, true);
@@ -97,7 +97,14 @@ fn the_recording_holds_the_leg_the_cables_and_every_signal() {
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("leg.rrd");
     let path = common::repo("scenarios/cable_leg_passive.toml");
-    let scenario = Scenario::load(&path, &["scenario.duration_s=2".into()]).unwrap();
+    let scenario = Scenario::load(
+        &path,
+        &[
+            "scenario.duration_s=2".into(),
+            "metrics.steady_state_from_s=1".into(),
+        ],
+    )
+    .unwrap();
     let timed = rehabsim::cli::run_and_record(&scenario, Some(&rrd), false).unwrap();
     assert!(std::fs::metadata(&rrd).unwrap().len() > 10_000);
     assert!(!dir.path().join("leg.rrd.partial").exists());
@@ -149,7 +156,11 @@ fn the_recording_holds_the_leg_the_cables_and_every_signal() {
 
 #[test]
 fn csv_has_a_header_and_a_row_per_sample() {
-    let o = run("cable_leg_passive", &["scenario.duration_s=1"], true);
+    let o = run(
+        "cable_leg_passive",
+        &["scenario.duration_s=1", "metrics.steady_state_from_s=0.5"],
+        true,
+    );
     let csv = rehabsim::record::csv::to_csv(&o.trace);
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();

@@ -25,7 +25,9 @@ fn a_divergence_stops_the_run_and_keeps_what_it_recorded_marked_incomplete() {
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{stderr}");
     assert!(
-        stderr.contains("diverged at t = ") && stderr.contains("hip speed"),
+        stderr.contains("diverged at t = ")
+            && stderr.contains("joint 'hip' speed")
+            && stderr.contains("rad/s"),
         "{stderr}"
     );
     assert!(stderr.contains("max_joint_speed_radps = 0.8") && !stderr.contains("panicked"));

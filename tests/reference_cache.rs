@@ -8,7 +8,10 @@ use rehabsim::robots::cable_leg::references;
 use rehabsim::scenario::Scenario;
 
 fn run(sets: &[&str]) -> rehabsim::robots::RunOutput {
-    let mut o: Vec<String> = vec!["scenario.duration_s=2".into()];
+    let mut o: Vec<String> = vec![
+        "scenario.duration_s=2".into(),
+        "metrics.steady_state_from_s=1".into(),
+    ];
     o.extend(sets.iter().map(|s| s.to_string()));
     let s = Scenario::load(
         &common::repo("scenarios/cable_leg_active_assistive.toml"),

@@ -68,15 +68,15 @@ fn the_comparison_recording_holds_every_run_under_its_own_path() {
     let dir = tempfile::tempdir().unwrap();
     let files = [short("scenarios/cable_leg_passive.toml")];
     let sets = [
-        "scenario.duration_s=1".to_string(),
-        "scenario.duration_s=2".to_string(),
+        "scenario.duration_s=3".to_string(),
+        "scenario.duration_s=4".to_string(),
     ];
     let v = study::compare_variants(&files, &sets).unwrap();
     let r = study::run_all(&v, true, 2, &|| {});
     let path = dir.path().join("cmp.rrd");
     study::write_comparison_rrd(&r, "test", &path).unwrap();
     let s = rehabsim::record::rerun::read_rrd(&path).unwrap();
-    for run in ["duration_s_1", "duration_s_2"] {
+    for run in ["duration_s_3", "duration_s_4"] {
         let p = format!("/runs/{run}/plots/error_deg");
         assert!(
             s.entities.contains_key(&p),
@@ -87,12 +87,12 @@ fn the_comparison_recording_holds_every_run_under_its_own_path() {
             .entities
             .contains_key(&format!("/runs/{run}/leg/body/segments")));
     }
-    assert_eq!(s.entities["/runs/duration_s_1/plots/error_deg"], 101);
-    assert_eq!(s.entities["/runs/duration_s_2/plots/error_deg"], 201);
+    assert_eq!(s.entities["/runs/duration_s_3/plots/error_deg"], 301);
+    assert_eq!(s.entities["/runs/duration_s_4/plots/error_deg"], 401);
     // Thigh, knee and absolute shank errors: three instances per sample.
     assert_eq!(
-        s.instances["/runs/duration_s_2/plots/error_deg"]["Scalars:scalars"],
-        3 * 200
+        s.instances["/runs/duration_s_4/plots/error_deg"]["Scalars:scalars"],
+        3 * 400
     );
     assert!(s.has_blueprint);
 }

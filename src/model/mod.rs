@@ -130,11 +130,12 @@ pub struct Frame {
 /// A planar multibody model, built from URDF. Immutable once loaded.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanarModel {
-    /// The URDF robot name.
+    /// The URDF robot name (names joined by `+` for a combined model).
     pub name: String,
-    /// Where it was loaded from (for error messages).
+    /// Where it was loaded from (for error messages; sources joined by ` + ` when combined).
     pub source: String,
-    /// Bodies; index 0 is the fixed root ("world").
+    /// Bodies; index 0 is the fixed root ("world"). A model combined from several URDFs (see
+    /// [`PlanarModel::combine`]) has one fixed root per URDF (`parent_joint` is `None`).
     pub links: Vec<Link>,
     /// Moving joints, ordered so that a joint's parent body comes before its child.
     pub joints: Vec<Joint>,
@@ -156,6 +157,62 @@ impl PlanarModel {
     /// Index of the frame called `name`. A body's own link frame is also a frame (its origin).
     pub fn frame_index(&self, name: &str) -> Option<usize> {
         self.frames.iter().position(|f| f.name == name)
+    }
+
+    /// Several models in one world, each tree its own multibody: links, joints and frames are
+    /// concatenated in the order given (the first model's indices are unchanged, the others'
+    /// offset), each model's root stays a fixed root of its own at the world origin. Names
+    /// must be unique across the models, so that every link, joint and frame is addressable
+    /// by name.
+    pub fn combine(models: &[PlanarModel]) -> crate::Result<PlanarModel> {
+        let mut out = PlanarModel {
+            name: models.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join("+"),
+            source: models.iter().map(|m| m.source.as_str()).collect::<Vec<_>>().join(" + "),
+            links: Vec::new(),
+            joints: Vec::new(),
+            frames: Vec::new(),
+        };
+        let mut owner: std::collections::HashMap<String, &str> = Default::default();
+        for m in models {
+            let names = m
+                .links
+                .iter()
+                .map(|l| ("link", &l.name))
+                .chain(m.joints.iter().map(|j| ("joint", &j.name)))
+                .chain(m.frames.iter().map(|f| ("frame", &f.name)));
+            for (kind, name) in names {
+                if let Some(first) = owner.insert(format!("{kind} {name}"), &m.source) {
+                    return Err(crate::Error::Urdf {
+                        file: m.source.clone(),
+                        message: format!(
+                            "{kind} '{name}' is also in {first}: names must be unique across the models of one world"
+                        ),
+                    });
+                }
+            }
+            let (l0, j0) = (out.links.len(), out.joints.len());
+            out.links.extend(m.links.iter().map(|l| Link {
+                parent_joint: l.parent_joint.map(|j| j + j0),
+                ..l.clone()
+            }));
+            out.joints.extend(m.joints.iter().map(|j| Joint {
+                parent: j.parent + l0,
+                child: j.child + l0,
+                ..j.clone()
+            }));
+            out.frames.extend(m.frames.iter().map(|f| Frame {
+                link: f.link + l0,
+                ..f.clone()
+            }));
+        }
+        Ok(out)
+    }
+
+    /// The fixed roots (one per combined model).
+    pub fn roots(&self) -> Vec<usize> {
+        (0..self.links.len())
+            .filter(|&i| self.links[i].parent_joint.is_none())
+            .collect()
     }
 
     /// Number of generalised coordinates (one per moving joint).

@@ -12,11 +12,18 @@
 //!   `<dynamics damping>` or zero: rapier's default of 0.1 per DOF is overwritten. Damping and
 //!   joint springs are rapier's implicit per-DOF damping and springs (stable at any stiffness);
 //!   limits use the joint's limit constraint.
-//! - Applied loads (cable tensions, joint efforts) are user forces that act for **one** step:
-//!   [`World::step`] clears them afterwards, so callers re-apply what they mean every step.
+//! - Applied loads (cable tensions, joint efforts, the [`force`] elements) are user forces that
+//!   act for **one** step: [`World::step`] clears them afterwards, so callers re-apply what they
+//!   mean every step.
+//! - Every root link of the model (one per URDF combined into it, see
+//!   [`PlanarModel::combine`]) is its own fixed body, so each tree is its own rapier multibody
+//!   (a human limb beside a robot linkage). Joints, links and frames are addressed by their
+//!   index in the combined model.
 //!
 //! # Limitations
 //! - Tree topologies only for now; a closed loop needs a loop-closing impulse joint.
+
+pub mod force;
 
 use crate::error::{Error, Result};
 use crate::model::{JointKind, PlanarModel, Pose2};
@@ -51,8 +58,10 @@ struct JointSlot {
     axis: usize,
     /// rapier coordinate = `sign` × model coordinate.
     sign: f64,
-    /// The multibody link id of the child body (filled in once the tree is built).
+    /// The multibody link id of the child body (filled in once the trees are built).
     link_id: usize,
+    /// The multibody (tree) the joint belongs to (filled in once the trees are built).
+    multibody: Option<MultibodyIndex>,
     child: usize,
     parent: usize,
     /// The joint frame in the parent body's frame.
@@ -63,6 +72,8 @@ struct JointSlot {
 pub struct World {
     physics: PhysicsWorld,
     bodies: Vec<RigidBodyHandle>,
+    /// Whether each body is a fixed root.
+    fixed: Vec<bool>,
     joints: Vec<JointSlot>,
     frames: Vec<(usize, [f64; 2])>,
     steps: u64,
@@ -165,6 +176,7 @@ impl World {
             joints.push(JointSlot {
                 handle,
                 link_id: 0,
+                multibody: None,
                 kind: joint.kind,
                 axis,
                 sign,
@@ -177,6 +189,7 @@ impl World {
         let mut world = Self {
             physics,
             bodies,
+            fixed: model.links.iter().map(|l| l.parent_joint.is_none()).collect(),
             joints,
             frames: model
                 .frames
@@ -188,6 +201,11 @@ impl World {
         // Damping and springs are per DOF of the multibody: set what the model says, so that
         // rapier's default damping of 0.1 never leaks in.
         for (slot, joint) in world.joints.iter_mut().zip(&model.joints) {
+            slot.multibody = world
+                .physics
+                .multibody_joints
+                .rigid_body_link(world.bodies[slot.child])
+                .map(|l| l.multibody);
             let (mb, link_id) = world
                 .physics
                 .multibody_joints
@@ -250,32 +268,44 @@ impl World {
                 qd.len()
             )));
         }
-        let Some(first) = self.joints.first() else {
-            return Ok(());
-        };
-        let bodies = &mut self.physics.bodies;
-        let mbs = &mut self.physics.multibody_joints;
-        let (mb, _) = mbs
-            .get_mut(first.handle)
-            .ok_or_else(|| Error::Simulation("multibody joint vanished".into()))?;
-        // Fixes the root's type and the DOF count before displacements (see NOTES).
-        mb.forward_kinematics(bodies, true);
-        let n = mb.ndofs();
-        let mut disp = vec![0.0; n];
-        let mut vel = vec![0.0; n];
-        for (i, slot) in self.joints.iter().enumerate() {
-            let link = mb
-                .link(slot.link_id)
-                .ok_or_else(|| Error::Simulation("multibody link vanished".into()))?;
-            let dof = link.assembly_id();
-            let current = link.joint.coords()[slot.axis];
-            disp[dof] = slot.sign * q[i] - current;
-            vel[dof] = slot.sign * qd[i];
+        let vanished = || Error::Simulation("multibody vanished".into());
+        // One multibody per tree: each gets its own joints' coordinates.
+        let mut multibodies: Vec<MultibodyIndex> = Vec::new();
+        for slot in &self.joints {
+            let index = slot.multibody.ok_or_else(vanished)?;
+            if !multibodies.contains(&index) {
+                multibodies.push(index);
+            }
         }
-        mb.apply_displacements(&disp);
-        mb.generalized_velocity_mut().copy_from_slice(&vel);
-        mb.forward_kinematics(bodies, true);
-        mb.update_rigid_bodies(bodies, true);
+        for index in multibodies {
+            let bodies = &mut self.physics.bodies;
+            let mb = self
+                .physics
+                .multibody_joints
+                .get_multibody_mut(index)
+                .ok_or_else(vanished)?;
+            // Fixes the root's type and the DOF count before displacements (see NOTES).
+            mb.forward_kinematics(bodies, true);
+            let n = mb.ndofs();
+            let mut disp = vec![0.0; n];
+            let mut vel = vec![0.0; n];
+            for (i, slot) in self.joints.iter().enumerate() {
+                if slot.multibody != Some(index) {
+                    continue;
+                }
+                let link = mb
+                    .link(slot.link_id)
+                    .ok_or_else(|| Error::Simulation("multibody link vanished".into()))?;
+                let dof = link.assembly_id();
+                let current = link.joint.coords()[slot.axis];
+                disp[dof] = slot.sign * q[i] - current;
+                vel[dof] = slot.sign * qd[i];
+            }
+            mb.apply_displacements(&disp);
+            mb.generalized_velocity_mut().copy_from_slice(&vel);
+            mb.forward_kinematics(bodies, true);
+            mb.update_rigid_bodies(bodies, true);
+        }
         Ok(())
     }
 
@@ -323,6 +353,66 @@ impl World {
         [w.x, w.y]
     }
 
+    /// World velocity of a frame's point, m/s.
+    pub fn frame_velocity(&self, frame: usize) -> [f64; 2] {
+        let (link, p) = self.frames[frame];
+        let rb = &self.physics.bodies[self.bodies[link]];
+        let w = rb.position().transform_point(v(p));
+        let vel = rb.velocity_at_point(w);
+        [vel.x, vel.y]
+    }
+
+    /// World velocity of the material point of body `link` now at world point `point`, m/s.
+    pub fn velocity_at_point(&self, link: usize, point: [f64; 2]) -> [f64; 2] {
+        let vel = self.physics.bodies[self.bodies[link]].velocity_at_point(v(point));
+        [vel.x, vel.y]
+    }
+
+    /// The body a frame is fixed to.
+    pub fn frame_link(&self, frame: usize) -> usize {
+        self.frames[frame].0
+    }
+
+    /// Number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// Whether a body is a fixed root (the world of one of the combined models).
+    pub fn is_fixed(&self, link: usize) -> bool {
+        self.fixed[link]
+    }
+
+    /// Angular velocity of a body, rad/s (counter-clockwise in the plane).
+    pub fn link_angular_velocity(&self, link: usize) -> f64 {
+        self.physics.bodies[self.bodies[link]].angvel()
+    }
+
+    /// Kinetic energy of every moving body, as the engine holds their velocities, J.
+    pub fn kinetic_energy(&self) -> f64 {
+        self.bodies
+            .iter()
+            .zip(&self.fixed)
+            .filter(|(_, fixed)| !**fixed)
+            .map(|(h, _)| self.physics.bodies[*h].kinetic_energy())
+            .sum()
+    }
+
+    /// Gravitational potential energy of every moving body, −m g·x_com, J (zero at the origin
+    /// of the world frame).
+    pub fn gravity_potential_energy(&self) -> f64 {
+        let g = self.physics.gravity;
+        self.bodies
+            .iter()
+            .zip(&self.fixed)
+            .filter(|(_, fixed)| !**fixed)
+            .map(|(h, _)| {
+                let rb = &self.physics.bodies[*h];
+                -rb.mass() * g.dot(rb.center_of_mass())
+            })
+            .sum()
+    }
+
     /// Adds a force (N, world frame) at a frame's current position, for this step.
     pub fn apply_force_at_frame(&mut self, frame: usize, force: [f64; 2]) {
         let (link, _) = self.frames[frame];
@@ -330,25 +420,46 @@ impl World {
         self.apply_force_at_point(link, force, p);
     }
 
-    /// Adds a cable's pull for this step: tension `tension_n` (N, negative values count as 0: a
-    /// cable never pushes) at frame `cuff`, along the line from the cuff to frame `anchor`.
-    pub fn apply_cable_tension(&mut self, cuff: usize, anchor: usize, tension_n: f64) {
-        let a = self.frame_position(cuff);
-        let p = self.frame_position(anchor);
-        let (dx, dy) = (p[0] - a[0], p[1] - a[1]);
+    /// Adds a tension-only pull between frames `a` and `b` for this step: tension `tension_n`
+    /// (N; negative values count as 0, a cable never pushes) acts on `a`'s body at `a`, towards
+    /// `b`, and on `b`'s body at `b`, towards `a` (action and reaction; a fixed body takes its
+    /// share without moving). Returns the tension applied, N (0 when the frames coincide).
+    pub fn apply_cable_tension(&mut self, a: usize, b: usize, tension_n: f64) -> f64 {
+        let pa = self.frame_position(a);
+        let pb = self.frame_position(b);
+        let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
         let len = dx.hypot(dy);
         if len > 0.0 {
             let f = tension_n.max(0.0);
-            // At the cuff position just computed (not looked up again).
-            let link = self.frames[cuff].0;
-            self.apply_force_at_point(link, [f * dx / len, f * dy / len], a);
+            let force = [f * dx / len, f * dy / len];
+            // At the positions just computed (not looked up again).
+            self.apply_force_at_point(self.frames[a].0, force, pa);
+            self.apply_force_at_point(self.frames[b].0, [-force[0], -force[1]], pb);
+            f
+        } else {
+            0.0
         }
     }
 
-    /// Adds a force (N, world frame) at a world point on a body, for this step.
+    /// Adds a force (N, world frame) at a world point on a body, for this step (nothing for a
+    /// fixed body).
     pub fn apply_force_at_point(&mut self, link: usize, force: [f64; 2], point: [f64; 2]) {
+        if self.fixed[link] {
+            return;
+        }
         if let Some(rb) = self.physics.bodies.get_mut(self.bodies[link]) {
             rb.add_force_at_point(v(force), v(point), false);
+        }
+    }
+
+    /// Adds a torque (N·m, counter-clockwise in the plane) on a body, for this step (nothing
+    /// for a fixed body).
+    pub fn apply_torque(&mut self, link: usize, torque_nm: f64) {
+        if self.fixed[link] {
+            return;
+        }
+        if let Some(rb) = self.physics.bodies.get_mut(self.bodies[link]) {
+            rb.add_torque(torque_nm, false);
         }
     }
 
@@ -358,11 +469,8 @@ impl World {
         match slot.kind {
             JointKind::Revolute { .. } => {
                 let tau = slot.sign * effort;
-                for (link, t) in [(slot.child, tau), (slot.parent, -tau)] {
-                    if let Some(rb) = self.physics.bodies.get_mut(self.bodies[link]) {
-                        rb.add_torque(t, false);
-                    }
-                }
+                self.apply_torque(slot.child, tau);
+                self.apply_torque(slot.parent, -tau);
             }
             JointKind::Prismatic { axis } => {
                 let parent_pose = self.link_pose(slot.parent);

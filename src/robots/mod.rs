@@ -1,13 +1,20 @@
-//! The robots, each a module with its model assembly, controller, patient model and metrics,
-//! over the shared loading, physics, recording and CLI. Adding a robot is one new folder and one
-//! line in [`simulate`].
+//! The robots, each a folder with what is its own (model assembly, controller, patient and
+//! plant models, metrics, recording layout), over the shared loading, physics, co-simulation
+//! loop ([`crate::cosim`]), recording and CLI.
+//!
+//! Every robot goes through one interface: a [`Robot`] prepares a scenario into a
+//! [`Prepared`] run (model loaded, every setting checked, nothing simulated yet), which runs
+//! into a trace sink; a robot with an analytic model also validates it against the physics.
+//! Adding a robot is one new folder and one line in [`REGISTRY`].
 
 pub mod cable_leg;
 
 use crate::error::Result;
 use crate::metrics::Metrics;
+use crate::model::PlanarModel;
 use crate::scenario::Scenario;
 use crate::trace::{Trace, TraceSink};
+use crate::validate::Report;
 
 /// What a run produced.
 #[derive(Clone, Debug)]
@@ -30,51 +37,114 @@ pub struct RunOutput {
     pub incomplete: Option<String>,
 }
 
+/// A robot: what `[scenario] robot = "<name>"` selects.
+pub trait Robot: Sync {
+    /// The name scenarios select it by.
+    fn name(&self) -> &'static str;
+
+    /// Loads what the scenario refers to and checks every setting; no simulation yet.
+    fn prepare(&self, scenario: &Scenario) -> Result<Box<dyn Prepared>>;
+
+    /// Whether [`Robot::validate`] has an analytic model to compare with the physics.
+    fn has_analytic_model(&self) -> bool {
+        false
+    }
+
+    /// Runs a `validate` scenario: the robot's analytic model against the physics. Returns the
+    /// report and the planar model the physics ran.
+    fn validate(&self, scenario: &Scenario) -> Result<(Report, PlanarModel)> {
+        Err(scenario.error(format!(
+            "robot '{}' has no analytic model to validate against; robots with one: {}",
+            self.name(),
+            validatable().join(", ")
+        )))
+    }
+
+    /// Forgets what runs in this process have kept for later runs (see [`crate::cosim::memo`]).
+    fn forget_kept(&self) {}
+}
+
+/// A scenario prepared by its robot, ready to run (any number of times; each run is fresh).
+pub trait Prepared: Send + Sync {
+    /// Whether the scenario asks for a recording by default (`[record] enabled`).
+    fn record_by_default(&self) -> bool;
+
+    /// The published figures the scenario lists under `[reference]`, by metric key.
+    fn reference(&self) -> Vec<(String, f64)>;
+
+    /// The keys of the metrics a run reports (flattened as in the tables, `key.name` for a
+    /// per-name metric), known before the run.
+    fn metric_names(&self) -> Vec<String>;
+
+    /// Runs the scenario, keeping the trace when `keep_trace` or a `sink` is given; the sink
+    /// receives it in blocks while the run goes.
+    fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput>;
+
+    /// Runs the scenario without a sink.
+    fn simulate(&self, keep_trace: bool) -> Result<RunOutput> {
+        self.run(keep_trace, None)
+    }
+}
+
+/// Every robot this build knows: one line per robot.
+pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg];
+
 /// Names of the robots this build knows.
-pub const ROBOTS: &[&str] = &["cable_leg"];
-
-/// A scenario, prepared by its robot module (model loaded, settings checked), ready to run.
-pub enum Prepared {
-    /// The 2-DOF cable leg.
-    CableLeg(Box<cable_leg::Setup>),
+pub fn names() -> Vec<&'static str> {
+    REGISTRY.iter().map(|r| r.name()).collect()
 }
 
-/// Loads what the scenario refers to and checks it; no simulation yet.
-pub fn prepare(scenario: &Scenario) -> Result<Prepared> {
-    match scenario.meta.robot.as_str() {
-        "cable_leg" => Ok(Prepared::CableLeg(Box::new(cable_leg::Setup::new(
-            scenario,
-        )?))),
-        other => Err(scenario.error(format!(
-            "scenario.robot = \"{other}\" is not a known robot; expected one of: {}",
-            ROBOTS.join(", ")
-        ))),
-    }
+/// Names of the robots with an analytic model for `rehabsim validate`.
+pub fn validatable() -> Vec<&'static str> {
+    REGISTRY
+        .iter()
+        .filter(|r| r.has_analytic_model())
+        .map(|r| r.name())
+        .collect()
 }
 
-impl Prepared {
-    /// Whether the scenario asks for a recording by default.
-    pub fn record_by_default(&self) -> bool {
-        match self {
-            Prepared::CableLeg(s) => s.record_by_default(),
+/// The robot a scenario selects.
+pub fn robot(scenario: &Scenario) -> Result<&'static dyn Robot> {
+    let name = scenario.meta.robot.as_str();
+    REGISTRY
+        .iter()
+        .copied()
+        .find(|r| r.name() == name)
+        .ok_or_else(|| {
+            scenario.error_at(
+                "scenario.robot",
+                format!(
+                    "scenario.robot = \"{name}\" is not a known robot; expected one of: {}",
+                    names().join(", ")
+                ),
+            )
+        })
+}
+
+/// Prepares a scenario with its robot, and checks that every `[reference]` key names one of
+/// the run's metrics (a typo there would otherwise print nothing beside the results).
+pub fn prepare(scenario: &Scenario) -> Result<Box<dyn Prepared>> {
+    let prepared = robot(scenario)?.prepare(scenario)?;
+    check_reference(scenario, prepared.as_ref())?;
+    Ok(prepared)
+}
+
+/// Checks the `[reference]` keys of a prepared scenario against its metrics.
+pub fn check_reference(scenario: &Scenario, prepared: &dyn Prepared) -> Result<()> {
+    let known = prepared.metric_names();
+    for (key, _) in prepared.reference() {
+        if !known.contains(&key) {
+            return Err(scenario.error_at(
+                &format!("reference.{key}"),
+                format!(
+                    "reference.{key} names no metric of robot '{}' (a key meant for another section must come before [reference]); its metrics: {}",
+                    scenario.meta.robot,
+                    known.join(", ")
+                ),
+            ));
         }
     }
-
-    /// Runs the simulation; `trace` selects whether signals are kept for recording.
-    pub fn simulate(&self, trace: bool) -> Result<RunOutput> {
-        self.simulate_into(trace, None)
-    }
-
-    /// Runs the simulation, handing the trace to `sink` in blocks while it runs.
-    pub fn simulate_into(
-        &self,
-        trace: bool,
-        sink: Option<&mut dyn TraceSink>,
-    ) -> Result<RunOutput> {
-        match self {
-            Prepared::CableLeg(s) => s.run(trace, sink),
-        }
-    }
+    Ok(())
 }
 
 /// Prepares and runs a scenario in one call.
@@ -85,25 +155,19 @@ pub fn simulate(scenario: &Scenario, trace: bool) -> Result<RunOutput> {
 /// Forgets what runs in this process have kept for later runs (the cable leg's passive
 /// references), so that the next run costs what it costs in a fresh process.
 pub fn forget_kept() {
-    cable_leg::references::forget();
+    for r in REGISTRY {
+        r.forget_kept();
+    }
 }
 
-/// Robots with an analytic model that `rehabsim validate` can compare against the physics.
-pub const VALIDATABLE: &[&str] = &["cable_leg"];
-
-/// Runs a validate scenario; returns the report and the planar model it ran.
-pub fn validate(
-    scenario: &Scenario,
-) -> Result<(crate::validate::Report, crate::model::PlanarModel)> {
-    match scenario.meta.robot.as_str() {
-        "cable_leg" => cable_leg::validate::run(scenario),
-        other if ROBOTS.contains(&other) => Err(scenario.error(format!(
-            "robot '{other}' has no analytic model to validate against; robots with one: {}",
-            VALIDATABLE.join(", ")
-        ))),
-        other => Err(scenario.error(format!(
-            "scenario.robot = \"{other}\" is not a known robot; robots with an analytic model: {}",
-            VALIDATABLE.join(", ")
+/// Runs a validate scenario with its robot; returns the report and the planar model it ran.
+pub fn validate(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
+    let name = scenario.meta.robot.as_str();
+    match REGISTRY.iter().find(|r| r.name() == name) {
+        Some(r) => r.validate(scenario),
+        None => Err(scenario.error(format!(
+            "scenario.robot = \"{name}\" is not a known robot; robots with an analytic model: {}",
+            validatable().join(", ")
         ))),
     }
 }

@@ -103,10 +103,12 @@ pub struct ControllerSection {
     /// Improvement: extrapolate the delayed torque estimate.
     #[serde(default)]
     pub estimate_extrapolation: bool,
-    /// Relative error of the controller's model estimate (App. A: 5 % = 0.05); each parameter
-    /// is scaled by 1 + u·tolerance with u uniform in [−1, 1] from the scenario seed.
+    /// Relative error of the controller's model of the leg (masses, COMs, inertias, springs,
+    /// damping): each parameter of its estimate is the true one scaled by 1 + u·error, u uniform
+    /// in [−1, 1] from the scenario seed (default 0). A robustness knob of rehabsim's; the
+    /// paper's 5 % tolerance is on the resistive torques (`resistive.estimate_tolerance`).
     #[serde(default)]
-    pub estimate_tolerance: f64,
+    pub model_parameter_error: f64,
 }
 
 fn default_derivatives() -> Derivatives {
@@ -174,6 +176,11 @@ pub struct ResistiveSection {
     pub enabled: bool,
     /// Scale of Table A-1's coefficients (default 1).
     pub scale: f64,
+    /// App. A: "these torques are estimated with 5 % tolerance of the estimations of (A-1)".
+    /// The body's true resistive torques differ from by up to this fraction: each
+    /// stiffness and damping coefficient of Table A-1 is scaled by 1 + u·tolerance, u uniform
+    /// in [−1, 1] from the scenario seed (default 0; the paper's scenarios: 0.05).
+    pub estimate_tolerance: f64,
 }
 
 impl Default for ResistiveSection {
@@ -181,6 +188,7 @@ impl Default for ResistiveSection {
         Self {
             enabled: true,
             scale: 1.0,
+            estimate_tolerance: 0.0,
         }
     }
 }
@@ -197,30 +205,28 @@ pub struct TrajectorySection {
     pub period_s: f64,
 }
 
-/// `[initial]`, Eq. (36).
+/// `[initial]`, Eq. (36): the joints' coordinates by joint name (`hip_deg`, `knee_deg`,
+/// `hip_rate_deg_per_s`, `knee_rate_deg_per_s`; see [`crate::cosim::initial`]) and the cables'
+/// initial tension.
 #[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
 pub struct InitialSection {
-    /// θ₁(0), deg.
-    pub hip_deg: f64,
-    /// θ₂(0), deg.
-    pub knee_deg: f64,
-    /// θ̇₁(0), deg/s.
-    pub hip_rate_deg_per_s: f64,
-    /// θ̇₂(0), deg/s.
-    pub knee_rate_deg_per_s: f64,
-    /// f(0) of every cable, N.
+    /// f(0) of every cable, N (default 0.1).
+    #[serde(default = "default_cable_force")]
     pub cable_force_n: f64,
+    /// Joint coordinates and rates by key.
+    #[serde(flatten)]
+    pub joints: BTreeMap<String, f64>,
+}
+
+fn default_cable_force() -> f64 {
+    0.1
 }
 
 impl Default for InitialSection {
     fn default() -> Self {
         Self {
-            hip_deg: 0.0,
-            knee_deg: 0.0,
-            hip_rate_deg_per_s: 0.0,
-            knee_rate_deg_per_s: 0.0,
-            cable_force_n: 0.1,
+            cable_force_n: default_cable_force(),
+            joints: BTreeMap::new(),
         }
     }
 }

@@ -337,8 +337,14 @@ impl Controller {
             - Vector2::new(tau_hat[0], tau_hat[1])
     }
 
+}
+
+impl crate::cosim::Controller for Controller {
+    type Sensors = Sensors;
+    type Command = Command;
+
     /// One control step.
-    pub fn update(&mut self, sensors: &Sensors) -> Command {
+    fn update(&mut self, sensors: &Sensors) -> Command {
         let m = &self.estimate;
         // Eq. (18): τ̂(k) = τ_net(k−1) + C″θ̇(k−1) + Kθ(k−1) + g(k−1) − B(k−1) f(k−1).
         let mut tau_hat = match sensors.torque_meter_prev {

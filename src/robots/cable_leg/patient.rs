@@ -9,6 +9,7 @@
 //!   the stated band; the gain here is τ*_min + (τ*_max − τ*_min)R ∈ [0.2, 0.6].
 //! - R is drawn afresh for each joint at each control step from the scenario's seeded generator.
 
+use super::reference::Reference;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
@@ -21,48 +22,6 @@ pub struct EffortModel {
     pub fraction_max: f64,
     /// τ̇_p max per joint, N·m/s.
     pub rate_max_nm_per_s: [f64; 2],
-}
-
-/// τ_d(k), the passive run's cable torques per control step: recorded, or streamed from a run
-/// going on at the same time.
-pub struct Reference {
-    known: Vec<[f64; 2]>,
-    feed: Option<std::sync::mpsc::Receiver<[f64; 2]>>,
-}
-
-impl Reference {
-    /// A recorded reference.
-    pub fn recorded(values: Vec<[f64; 2]>) -> Self {
-        Self {
-            known: values,
-            feed: None,
-        }
-    }
-
-    /// A reference arriving over `feed`, one control step at a time.
-    pub fn streamed(feed: std::sync::mpsc::Receiver<[f64; 2]>) -> Self {
-        Self {
-            known: Vec::new(),
-            feed: Some(feed),
-        }
-    }
-
-    /// τ_d(i); past the end of the reference, its last value.
-    pub fn at(&mut self, i: usize) -> [f64; 2] {
-        while self.known.len() <= i {
-            match self.feed.as_ref().map(|f| f.recv()) {
-                Some(Ok(v)) => self.known.push(v),
-                _ => {
-                    self.feed = None;
-                    break;
-                }
-            }
-        }
-        self.known
-            .get(i.min(self.known.len().saturating_sub(1)))
-            .copied()
-            .unwrap_or([0.0; 2])
-    }
 }
 
 /// The active-assistive patient: a state machine over control steps.
@@ -85,13 +44,14 @@ impl AssistivePatient {
         }
     }
 
-    /// τ_p(k) for control step `k` with control period `period_s` (B-2, B-4).
-    pub fn torque(&mut self, k: usize, period_s: f64) -> [f64; 2] {
-        let now = self.reference.at(k);
+    /// τ_p(k) for control step `k` with control period `period_s` (B-2, B-4); an error when
+    /// the reference has no value for `k` (its run stopped early), saying why.
+    pub fn torque(&mut self, k: usize, period_s: f64) -> Result<[f64; 2], String> {
+        let now = self.reference.at(k)?;
         let before = if k == 0 {
             now
         } else {
-            self.reference.at(k - 1)
+            self.reference.at(k - 1)?
         };
         let m = self.model;
         let mut out = [0.0; 2];
@@ -110,7 +70,7 @@ impl AssistivePatient {
             };
         }
         self.previous = out;
-        out
+        Ok(out)
     }
 }
 
@@ -134,11 +94,13 @@ mod tests {
         };
         let mut p = AssistivePatient::new(
             model,
-            Reference::recorded(reference.clone()),
+            Reference::recorded(reference.clone().into()),
             ChaCha8Rng::seed_from_u64(3),
         );
         for (k, r) in reference.iter().enumerate() {
-            let tau = p.torque(k, 0.01);
+            let Ok(tau) = p.torque(k, 0.01) else {
+                panic!("the reference covers step {k}");
+            };
             for j in 0..2 {
                 let (lo, hi) = if r[j] >= 0.0 {
                     (0.2 * r[j], 0.6 * r[j])
@@ -148,5 +110,7 @@ mod tests {
                 assert!(tau[j] >= lo - 1e-12 && tau[j] <= hi + 1e-12, "k={k} j={j}");
             }
         }
+        // Past the end of the reference the patient has nothing to follow: an error.
+        assert!(p.torque(reference.len(), 0.01).is_err());
     }
 }

@@ -67,6 +67,17 @@ impl ResistiveParams {
         p
     }
 
+    /// These coefficients with every stiffness and damping scaled by `1 + eᵢ`, each relative
+    /// error eᵢ from `draw` (App. A's tolerance of the estimates of ).
+    pub fn perturbed(&self, mut draw: impl FnMut() -> f64) -> Self {
+        let mut p = self.clone();
+        for side in p.own.iter_mut().chain(p.shank.iter_mut()).flatten() {
+            side.k *= 1.0 + draw();
+            side.c *= 1.0 + draw();
+        }
+        p
+    }
+
     /// (stiffness torque, damping coefficient) for angle `x` against thresholds of angle `a`.
     fn branch(&self, sides: &[Side; 2], a: usize, x: f64) -> (f64, f64) {
         let (lo, hi) = (self.theta_low[a], self.theta_high[a]);

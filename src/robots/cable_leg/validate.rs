@@ -247,14 +247,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             })?;
             let rec = setup.record_inputs()?;
             let rec = (rec.forces_n, rec.patient_nm);
-            let init = &setup.file.initial;
-            let mut q0 = vec![0.0; setup.model.ndofs()];
-            let mut qd0 = q0.clone();
-            let [hip, knee] = setup.joint_index;
-            q0[hip] = init.hip_deg.to_radians();
-            q0[knee] = init.knee_deg.to_radians();
-            qd0[hip] = init.hip_rate_deg_per_s.to_radians();
-            qd0[knee] = init.knee_rate_deg_per_s.to_radians();
+            let (q0, qd0) = (setup.q0.clone(), setup.qd0.clone());
             let replay = Replay {
                 period_s: setup.file.controller.period_s,
                 forces: rec.0,
@@ -270,10 +263,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             };
             (setup.model.clone(), Some(replay))
         }
-        (None, Some(m)) => (
-            crate::model::urdf::load_file(&scenario.resolve(&m.urdf))?,
-            None,
-        ),
+        (None, Some(m)) => (scenario.load_urdf("model.urdf", &m.urdf)?, None),
         (None, None) => return Err(bad(
             "a free-swing validation needs [model] urdf = \"...\"; a replay needs validate.replay"
                 .into(),

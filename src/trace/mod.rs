@@ -2,6 +2,9 @@
 //!
 //! A robot's run loop pushes one sample per control step into a [`Trace`]; the recorders
 //! (Rerun, CSV) read it afterwards, column by column. Nothing here knows about a robot.
+//! [`style`] holds the colours every robot draws with.
+
+pub mod style;
 
 /// A scalar time series.
 #[derive(Clone, Debug, PartialEq)]
@@ -156,6 +159,33 @@ pub enum Layout {
     },
 }
 
+impl Layout {
+    /// A time-series view of the entities under `origin`.
+    pub fn time_series(name: &str, origin: &str) -> Layout {
+        Layout::TimeSeries {
+            name: name.into(),
+            origin: origin.into(),
+        }
+    }
+
+    /// A 2D view of `contents` (entity queries) under `origin`.
+    pub fn spatial(name: &str, origin: &str, contents: &[&str]) -> Layout {
+        Layout::Spatial2D {
+            name: name.into(),
+            origin: origin.into(),
+            contents: contents.iter().map(|c| c.to_string()).collect(),
+        }
+    }
+
+    /// A text log view of the entities under `origin`.
+    pub fn text_log(name: &str, origin: &str) -> Layout {
+        Layout::TextLog {
+            name: name.into(),
+            origin: origin.into(),
+        }
+    }
+}
+
 /// Everything a run recorded.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Trace {
@@ -194,6 +224,34 @@ impl Trace {
             values: Vec::new(),
         });
         SeriesId(self.series.len() - 1)
+    }
+
+    /// Declares one series of plot `plots/<group>` by the naming every robot uses: CSV column
+    /// `<name>_<which>_<unit>` (or `<name>_<unit>` when `which` is empty), legend label
+    /// `<name> <which>` (or `<name>`).
+    pub fn add_plot_series(
+        &mut self,
+        group: &str,
+        unit: &str,
+        name: &str,
+        which: &str,
+        color: u32,
+    ) -> SeriesId {
+        let (csv, label) = if which.is_empty() {
+            (format!("{name}_{unit}"), name.to_string())
+        } else {
+            (format!("{name}_{which}_{unit}"), format!("{name} {which}"))
+        };
+        self.add_series(&format!("plots/{group}"), &csv, &label, color)
+    }
+
+    /// Memory one sample holds, bytes: its time and step, every series value, every point, a
+    /// style per instance of every track, and room for events and the vectors' growth.
+    pub fn bytes_per_sample(&self) -> f64 {
+        let points: usize = self.geometry.iter().map(|g| g.points_per_sample).sum();
+        let instances: usize = self.geometry.iter().map(|g| g.instances()).sum();
+        let raw = 16 + 8 * self.series.len() + 16 * points + 8 * instances + 64;
+        1.5 * raw as f64
     }
 
     /// Declares a geometry track of `points_per_sample` points per sample (every strip's in
@@ -368,10 +426,7 @@ impl Trace {
     }
 }
 
-/// Packs an RGB colour with full opacity.
-pub const fn rgb(r: u8, g: u8, b: u8) -> u32 {
-    ((r as u32) << 24) | ((g as u32) << 16) | ((b as u32) << 8) | 0xff
-}
+pub use style::rgb;
 
 /// An observer that receives a trace's samples while the run goes, in blocks.
 pub trait TraceSink {

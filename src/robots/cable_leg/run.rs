@@ -1,0 +1,400 @@
+//! The cable leg as an instance of the shared co-simulation loop ([`crate::cosim::run`]): its
+//! plant (sensors, cables, the body's torques, metrics, record) and the runs a scenario makes.
+//!
+//! # Sensors
+//! - Joint encoders: the engine's angles and rates plus the scenario's Gaussian noise.
+//! - Torque meters, Eq. (16)–(17): the net torque τ_net = M(θ)θ̈ + C′(θ, θ̇)θ̇ is what the
+//!   meters at hip and knee measure. It is taken from the **engine's motion**: at each control
+//!   instant k, the inverse dynamics of the true leg (from the URDF) applied to the engine's
+//!   velocity change over the first physics step of the period (θ̈ = Δθ̇ / dt), plus the meter
+//!   noise, delivered at k + 1 (the paper's one-step delay). Everything the engine applies
+//!   reaches it: the cables as the physics received them, gravity, springs and damping, the
+//!   natural resistive torques, the patient, the joint limits, and every difference between the
+//!   engine and the derived model.
+
+use super::controller::{Case, Command, Controller, Sensors, Trajectory};
+use super::metrics::Accumulator;
+use super::patient::{AssistivePatient, EffortModel};
+use super::recording::{Recorder, Sample};
+use super::reference::{self, Reference};
+use super::setup::stream;
+use super::Setup;
+use crate::cosim::noise::Gaussian;
+use crate::cosim::{self, ControlInstant, Flow, JointState, Plant};
+use crate::error::Result;
+use crate::metrics::Metrics;
+use crate::physics::World;
+use crate::robots::RunOutput;
+use crate::trace::{Trace, TraceSink};
+use nalgebra::{Vector2, Vector4};
+
+/// A run's inputs, one entry per control step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RecordedInputs {
+    /// Cable tensions, N.
+    pub forces_n: Vec<[f64; 4]>,
+    /// Patient torques (hip, knee), N·m.
+    pub patient_nm: Vec<[f64; 2]>,
+}
+
+/// What one simulation left.
+pub(super) struct SimOut {
+    pub incomplete: Option<String>,
+    pub sim_time_s: f64,
+    pub physics_steps: u64,
+    pub metrics: Metrics,
+    pub trace: Trace,
+    pub inputs: RecordedInputs,
+}
+
+/// A control instant's state awaiting the engine's step for the torque meters.
+#[derive(Clone, Copy)]
+struct MeterStart {
+    q: [f64; 2],
+    qd: [f64; 2],
+}
+
+/// The leg, its cables and the body: the plant side of the loop.
+struct LegPlant<'a, 'f> {
+    setup: &'a Setup,
+    path: Trajectory,
+    hip: usize,
+    knee: usize,
+    patient: Option<AssistivePatient>,
+    noise: Gaussian,
+    /// τ_net measured in the last control period, for the controller's next step.
+    meter: Option<[f64; 2]>,
+    meter_start: Option<MeterStart>,
+    tau_p: [f64; 2],
+    applied: [f64; 4],
+    acc: Accumulator,
+    rec: Option<Recorder>,
+    previous_case: Option<Case>,
+    feed: Option<&'f mut dyn FnMut([f64; 2])>,
+    log: Option<RecordedInputs>,
+}
+
+impl LegPlant<'_, '_> {
+    fn q_of(&self, s: &JointState) -> ([f64; 2], [f64; 2]) {
+        (
+            [s.q[self.hip], s.q[self.knee]],
+            [s.qd[self.hip], s.qd[self.knee]],
+        )
+    }
+
+    fn resistive(&self, q: &[f64; 2], qd: &[f64; 2]) -> [f64; 2] {
+        self.setup
+            .resistive
+            .as_ref()
+            .map(|r| r.torques(q, qd))
+            .unwrap_or([0.0; 2])
+    }
+}
+
+impl Plant for LegPlant<'_, '_> {
+    type Sensors = Sensors;
+    type Command = Command;
+
+    fn sense(&mut self, _world: &World, state: &JointState, at: ControlInstant) -> Sensors {
+        let (q, qd) = self.q_of(state);
+        let s = &self.setup.file.sensors;
+        let n = &mut self.noise;
+        Sensors {
+            t_s: at.t_s,
+            q: [n.add(q[0], s.angle_noise_rad), n.add(q[1], s.angle_noise_rad)],
+            qd: [
+                n.add(qd[0], s.rate_noise_radps),
+                n.add(qd[1], s.rate_noise_radps),
+            ],
+            torque_meter_prev: self.meter,
+        }
+    }
+
+    fn commanded(
+        &mut self,
+        world: &World,
+        state: &JointState,
+        at: ControlInstant,
+        _sensors: &Sensors,
+        cmd: &Command,
+        trace: Option<&mut Trace>,
+    ) -> Result<Flow> {
+        let (q, qd) = self.q_of(state);
+        let period = self.setup.schedule.dt_s * self.setup.schedule.steps_per_control as f64;
+        self.tau_p = match self.patient.as_mut() {
+            Some(p) => match p.torque(at.k as usize, period) {
+                Ok(tau) => tau,
+                Err(why) => return Ok(Flow::Stop(why)),
+            },
+            None => [0.0; 2],
+        };
+        // The cable torques of the commanded tensions: App. B's τ_d = B f of a passive run.
+        let b = self.setup.truth.cable_jacobian(&q);
+        let q_cable = b * Vector4::from(cmd.forces_n);
+        let cable_torque = [q_cable.x, q_cable.y];
+        if let Some(feed) = self.feed.as_mut() {
+            feed(cable_torque);
+        }
+        if let Some(log) = self.log.as_mut() {
+            log.forces_n.push(cmd.forces_n);
+            log.patient_nm.push(self.tau_p);
+        }
+        let first_singular = cmd.allocation.singular_cases > 0 && self.acc.singular() == 0;
+        self.acc.control_step(cmd, cable_torque, self.tau_p);
+        self.meter_start = Some(MeterStart { q, qd });
+        let switched = self
+            .previous_case
+            .filter(|&prev| prev != cmd.allocation.case);
+        self.previous_case = Some(cmd.allocation.case);
+        if let (Some(rec), Some(trace)) = (self.rec.as_ref(), trace) {
+            let (t, step) = (at.t_s, at.step as i64);
+            if first_singular {
+                trace.event(
+                    t,
+                    step,
+                    format!(
+                        "t = {t:.2} s: {} cable case(s) skipped, singular Jacobian (a cable through a joint)",
+                        cmd.allocation.singular_cases
+                    ),
+                );
+            }
+            if let Some(prev) = switched {
+                trace.event(t, step, switch_text(prev, cmd.allocation.case, t));
+            }
+            let tau_m = self.resistive(&q, &qd);
+            rec.sample(
+                trace,
+                self.setup,
+                world,
+                Sample {
+                    t,
+                    step,
+                    q,
+                    qd,
+                    path: &self.path,
+                    cmd,
+                    cable_torque,
+                    tau_p: self.tau_p,
+                    tau_m,
+                },
+            );
+        }
+        Ok(Flow::Continue)
+    }
+
+    fn actuate(
+        &mut self,
+        world: &mut World,
+        state: &JointState,
+        cmd: &Command,
+        step: u64,
+        _t_s: f64,
+    ) {
+        for (i, (c, &f)) in self.setup.cables.iter().zip(&cmd.forces_n).enumerate() {
+            self.applied[i] = world.apply_cable_tension(c.attachment, c.anchor, f);
+        }
+        let first = step % self.setup.schedule.steps_per_control == 0;
+        self.acc.applied(&self.applied, first);
+        let (q, qd) = self.q_of(state);
+        let tau_m = self.resistive(&q, &qd);
+        world.apply_joint_effort(self.hip, tau_m[0] + self.tau_p[0]);
+        world.apply_joint_effort(self.knee, tau_m[1] + self.tau_p[1]);
+    }
+
+    fn stepped(&mut self, world: &World, state: &JointState, _step: u64, t_s: f64) {
+        let (q, qd) = self.q_of(state);
+        if let Some(start) = self.meter_start.take() {
+            // Eq. (16): τ_net = M(θ)θ̈ + C′(θ, θ̇)θ̇, from the engine's motion over this step.
+            let m = &self.setup.truth;
+            let dt = world.dt_s();
+            let acc = Vector2::new(
+                (qd[0] - start.qd[0]) / dt,
+                (qd[1] - start.qd[1]) / dt,
+            );
+            let net = m.mass_matrix(&start.q) * acc + m.coriolis(&start.q, &start.qd);
+            let sd = self.setup.file.sensors.torque_noise_nm;
+            self.meter = Some([self.noise.add(net.x, sd), self.noise.add(net.y, sd)]);
+        }
+        self.acc.physics_step(t_s, q, qd, &self.path);
+    }
+}
+
+fn switch_text(from: Case, to: Case, t: f64) -> String {
+    format!(
+        "t = {t:.2} s: case {} -> {} (active cables {} & {} -> {} & {})",
+        from.number(),
+        to.number(),
+        from.thigh + 1,
+        from.shank + 1,
+        to.thigh + 1,
+        to.shank + 1
+    )
+}
+
+impl Setup {
+    /// Runs the scenario (and, in active-assistive mode, its passive reference beside it),
+    /// keeping the trace when `keep_trace` or a `sink` is given.
+    pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
+        let controller = self.controller();
+        let out = self.simulate_mode(controller, keep_trace, sink, false)?;
+        Ok(self.output(out))
+    }
+
+    /// Runs the scenario with another controller in place of the paper's (a test plants one
+    /// that breaks a cable limit); the passive reference of an active-assistive run keeps the
+    /// scenario's own controller.
+    pub fn run_with<C>(&self, controller: C, keep_trace: bool) -> Result<RunOutput>
+    where
+        C: cosim::Controller<Sensors = Sensors, Command = Command>,
+    {
+        let out = self.simulate_mode(controller, keep_trace, None, false)?;
+        Ok(self.output(out))
+    }
+
+    fn output(&self, out: SimOut) -> RunOutput {
+        RunOutput {
+            scenario: self.file.scenario.name.clone(),
+            robot: "cable_leg".into(),
+            sim_time_s: out.sim_time_s,
+            physics_steps: out.physics_steps,
+            metrics: out.metrics,
+            reference: self
+                .file
+                .reference
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
+            trace: out.trace,
+            incomplete: out.incomplete,
+        }
+    }
+
+    /// Runs the scenario and returns its inputs per control step: the cable tensions and the
+    /// patient's torques (for replaying them open loop).
+    pub fn record_inputs(&self) -> Result<RecordedInputs> {
+        Ok(self
+            .simulate_mode(self.controller(), false, None, true)?
+            .inputs)
+    }
+
+    /// The paper's controller with the scenario's settings and its model estimate.
+    pub fn controller(&self) -> Controller {
+        Controller::new(
+            self.controller_settings(),
+            self.estimate(),
+            self.trajectory(),
+            self.initial_forces(),
+        )
+    }
+
+    /// The scenario in its mode: alone when passive, with its passive reference when
+    /// active-assistive.
+    fn simulate_mode<C>(
+        &self,
+        controller: C,
+        keep_trace: bool,
+        sink: Option<&mut dyn TraceSink>,
+        log: bool,
+    ) -> Result<SimOut>
+    where
+        C: cosim::Controller<Sensors = Sensors, Command = Command>,
+    {
+        match self.file.patient.mode {
+            super::config::Mode::Passive => {
+                self.simulate(controller, None, keep_trace || sink.is_some(), sink, None, log)
+            }
+            super::config::Mode::ActiveAssistive => reference::with_reference(self, |r| {
+                self.simulate(controller, Some(r), keep_trace || sink.is_some(), sink, None, log)
+            }),
+        }
+    }
+
+    /// The scenario in passive mode with the paper's controller, handing its cable torques,
+    /// control step by control step, to `feed` (a passive reference for an active-assistive
+    /// run).
+    pub(super) fn simulate_passive(
+        &self,
+        feed: Option<&mut dyn FnMut([f64; 2])>,
+    ) -> Result<SimOut> {
+        self.simulate(self.controller(), None, false, None, feed, false)
+    }
+
+    /// One simulation. `reference`: the passive run's cable torques (active-assistive mode).
+    fn simulate<C>(
+        &self,
+        mut controller: C,
+        reference: Option<Reference>,
+        keep_trace: bool,
+        sink: Option<&mut dyn TraceSink>,
+        feed: Option<&mut dyn FnMut([f64; 2])>,
+        log: bool,
+    ) -> Result<SimOut>
+    where
+        C: cosim::Controller<Sensors = Sensors, Command = Command>,
+    {
+        let mut world = World::new(&self.model, &self.file.physics.settings())?;
+        world.set_state(&self.q0, &self.qd0)?;
+        let seed = self.file.scenario.seed;
+        let patient = reference.map(|r| {
+            let p = &self.file.patient;
+            AssistivePatient::new(
+                EffortModel {
+                    fraction_min: p.fraction_min,
+                    fraction_max: p.fraction_max,
+                    rate_max_nm_per_s: p.rate_max_nm_per_s,
+                },
+                r,
+                cosim::noise::rng(seed, stream::PATIENT),
+            )
+        });
+        let (rec, trace) = match keep_trace {
+            true => {
+                let (r, t) = Recorder::declare(self);
+                (Some(r), Some(t))
+            }
+            false => (None, None),
+        };
+        let [hip, knee] = self.joint_index;
+        let mut plant = LegPlant {
+            setup: self,
+            path: self.trajectory(),
+            hip,
+            knee,
+            patient,
+            noise: Gaussian::new(seed, stream::NOISE),
+            meter: None,
+            meter_start: None,
+            tau_p: [0.0; 2],
+            applied: [0.0; 4],
+            acc: Accumulator::new(self),
+            rec,
+            previous_case: None,
+            feed,
+            log: log.then(|| RecordedInputs {
+                forces_n: Vec::new(),
+                patient_nm: Vec::new(),
+            }),
+        };
+        let outcome = cosim::run(
+            &self.model,
+            &mut world,
+            &self.schedule,
+            &mut plant,
+            &mut controller,
+            trace,
+            sink,
+        )?;
+        let inputs = plant.log.take().unwrap_or(RecordedInputs {
+            forces_n: Vec::new(),
+            patient_nm: Vec::new(),
+        });
+        Ok(SimOut {
+            incomplete: outcome.incomplete,
+            sim_time_s: outcome.sim_time_s,
+            physics_steps: world.steps(),
+            metrics: plant.acc.finish(self),
+            trace: outcome.trace,
+            inputs,
+        })
+    }
+}

@@ -1,0 +1,462 @@
+//! A cable-leg scenario loaded and checked: the model (immutable) and the run settings.
+
+use super::config::{CableLegFile, Derivatives};
+use super::controller::{CableLimits, ControllerSettings, DesiredDerivatives, Trajectory};
+use super::dynamics::{paper_to_plane, CableGeometry, LegModel, LegParams, Segment};
+use super::resistive::ResistiveParams;
+use crate::cosim::{self, tracking, Schedule};
+use crate::error::{Error, Result};
+use crate::model::{JointKind, PlanarModel};
+use crate::scenario::Scenario;
+use rand::Rng;
+
+/// One cable: its frames in the model.
+#[derive(Clone, Debug)]
+pub struct CableRef {
+    /// Name from the scenario.
+    pub name: String,
+    /// Frame index of the cuff.
+    pub attachment: usize,
+    /// Frame index of the anchor.
+    pub anchor: usize,
+}
+
+/// The random streams of a run (one per purpose, see [`crate::cosim::noise`]).
+pub(super) mod stream {
+    /// Sensor noise.
+    pub const NOISE: u64 = 1;
+    /// The Appendix-B patient.
+    pub const PATIENT: u64 = 2;
+    /// The controller's model estimate.
+    pub const ESTIMATE: u64 = 3;
+    /// The body's true resistive coefficients.
+    pub const RESISTIVE: u64 = 4;
+}
+
+/// A cable-leg scenario, loaded and checked: the model (immutable) and the run settings.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The scenario file as parsed.
+    pub file: CableLegFile,
+    /// The planar model from the URDF.
+    pub model: PlanarModel,
+    /// The true analytic model of the leg (from the URDF): the torque meters' inverse
+    /// dynamics and the patient's reference use it.
+    pub truth: LegModel,
+    /// Joint indices of hip and knee in the model.
+    pub joint_index: [usize; 2],
+    /// Cables in scenario order (two on the thigh, then two on the shank).
+    pub cables: Vec<CableRef>,
+    /// Limits per cable.
+    pub limits: [CableLimits; 4],
+    /// Timing of the run.
+    pub schedule: Schedule,
+    /// Initial joint coordinates and rates (model order).
+    pub q0: Vec<f64>,
+    /// Initial joint rates.
+    pub qd0: Vec<f64>,
+    /// The body's natural resistive torques (App. A with the scenario's tolerance), if on.
+    pub resistive: Option<ResistiveParams>,
+    /// Frame of the shank's distal end, for drawing, if the URDF has one.
+    pub ankle_frame: Option<usize>,
+}
+
+const TOL: f64 = 1e-9;
+
+impl Setup {
+    /// Loads the URDF and checks every setting.
+    pub fn new(scenario: &Scenario) -> Result<Self> {
+        let file: CableLegFile = scenario.parse()?;
+        let bad_at = |key: &str, m: String| scenario.error_at(key, m);
+        let model = scenario.load_urdf("model.urdf", &file.model.urdf)?;
+        let c = &file.controller;
+        let schedule =
+            Schedule::from_scenario(scenario, &file.physics, c.period_s, "controller.period_s")?;
+        for (key, v) in [("md", c.md.get()), ("cd", c.cd.get()), ("kd", c.kd.get())] {
+            if v.iter().any(|x| !x.is_finite() || *x <= 0.0) {
+                return Err(bad_at(
+                    &format!("controller.{key}"),
+                    format!(
+                    "controller.{key} must be positive (a positive-definite diagonal), got {v:?}"
+                ),
+                ));
+            }
+        }
+        scenario.check_range(
+            "controller.model_parameter_error",
+            c.model_parameter_error,
+            0.0..0.5,
+            "a fraction",
+        )?;
+        let (hip, knee, thigh, shank) = leg_joints(&model)?;
+        let (cables, limits) = cables(scenario, &file, &model, thigh, shank)?;
+        let init = &file.initial;
+        if let Some((i, l)) = limits
+            .iter()
+            .enumerate()
+            .find(|(_, l)| init.cable_force_n < l.f_min_n || init.cable_force_n > l.f_max_n)
+        {
+            return Err(bad_at("initial.cable_force_n", format!(
+                "initial.cable_force_n = {} N is outside [f_min_n, f_max_n] = [{}, {}] of cable '{}'",
+                init.cable_force_n, l.f_min_n, l.f_max_n, file.cables[i].name
+            )));
+        }
+        let (q0, qd0) = cosim::initial::joint_state(
+            &model,
+            &init.joints,
+            scenario,
+            "initial",
+            &["cable_force_n"],
+        )?;
+        let p = &file.patient;
+        if !(0.0..=1.0).contains(&p.fraction_min)
+            || !(0.0..=1.0).contains(&p.fraction_max)
+            || p.fraction_min > p.fraction_max
+        {
+            return Err(bad_at("patient.fraction_max", format!(
+                "patient.fraction_min <= patient.fraction_max must both lie in [0, 1], got {} and {}",
+                p.fraction_min, p.fraction_max
+            )));
+        }
+        if p.rate_max_nm_per_s
+            .iter()
+            .any(|r| !r.is_finite() || *r <= 0.0)
+        {
+            return Err(bad_at(
+                "patient.rate_max_nm_per_s",
+                "patient.rate_max_nm_per_s must be positive".into(),
+            ));
+        }
+        if !(file.trajectory.period_s.is_finite() && file.trajectory.period_s > 0.0) {
+            return Err(bad_at(
+                "trajectory.period_s",
+                format!(
+                    "trajectory.period_s must be positive, got {}",
+                    file.trajectory.period_s
+                ),
+            ));
+        }
+        let r = &file.resistive;
+        if !(r.scale.is_finite() && r.scale >= 0.0) {
+            return Err(bad_at(
+                "resistive.scale",
+                "resistive.scale must be >= 0".into(),
+            ));
+        }
+        scenario.check_range(
+            "resistive.estimate_tolerance",
+            r.estimate_tolerance,
+            0.0..0.5,
+            "a fraction",
+        )?;
+        let s = &file.sensors;
+        for (key, x) in [
+            ("angle_noise_rad", s.angle_noise_rad),
+            ("rate_noise_radps", s.rate_noise_radps),
+            ("torque_noise_nm", s.torque_noise_nm),
+        ] {
+            if !x.is_finite() || x < 0.0 {
+                return Err(bad_at(
+                    &format!("sensors.{key}"),
+                    format!("sensors.{key}: noise levels must be >= 0, got {x}"),
+                ));
+            }
+        }
+        tracking::check_window(
+            scenario,
+            "metrics.steady_state_from_s",
+            file.metrics.steady_state_from_s,
+            scenario.meta.duration_s,
+        )?;
+        let frames: Vec<(usize, usize)> = cables.iter().map(|c| (c.attachment, c.anchor)).collect();
+        let truth = analytic_model(&model, &frames, file.physics.gravity_mps2)?;
+        let ankle_frame = model
+            .frame_index("ankle")
+            .filter(|&f| model.frames[f].link == shank);
+        let resistive = r.enabled.then(|| {
+            let mut rng = cosim::noise::rng(file.scenario.seed, stream::RESISTIVE);
+            let tol = r.estimate_tolerance;
+            ResistiveParams::paper()
+                .scaled(r.scale)
+                .perturbed(|| tol * (2.0 * rng.random::<f64>() - 1.0))
+        });
+        Ok(Self {
+            file,
+            model,
+            truth,
+            joint_index: [hip, knee],
+            cables,
+            limits,
+            schedule,
+            q0,
+            qd0,
+            resistive,
+            ankle_frame,
+        })
+    }
+
+    /// The controller's settings from the scenario.
+    pub fn controller_settings(&self) -> ControllerSettings {
+        let c = &self.file.controller;
+        ControllerSettings {
+            period_s: c.period_s,
+            md: c.md.get(),
+            cd: c.cd.get(),
+            kd: c.kd.get(),
+            derivatives: match c.derivatives {
+                Derivatives::ForwardDifference => DesiredDerivatives::ForwardDifference,
+                Derivatives::Analytic => DesiredDerivatives::Analytic,
+            },
+            hold_compensation: c.hold_compensation,
+            estimate_extrapolation: c.estimate_extrapolation,
+            limits: self.limits,
+        }
+    }
+
+    /// The desired path.
+    pub fn trajectory(&self) -> Trajectory {
+        let t = &self.file.trajectory;
+        Trajectory {
+            amplitude_rad: [
+                t.hip_amplitude_deg.to_radians(),
+                t.knee_amplitude_deg.to_radians(),
+            ],
+            omega_radps: 2.0 * std::f64::consts::PI / t.period_s,
+        }
+    }
+
+    /// The controller's model estimate: the truth with the scenario's parameter error.
+    pub fn estimate(&self) -> LegModel {
+        let err = self.file.controller.model_parameter_error;
+        if err == 0.0 {
+            return self.truth.clone();
+        }
+        let mut rng = cosim::noise::rng(self.file.scenario.seed, stream::ESTIMATE);
+        self.truth
+            .perturbed(|| err * (2.0 * rng.random::<f64>() - 1.0))
+    }
+
+    /// Initial tension of every cable, N.
+    pub fn initial_forces(&self) -> [f64; 4] {
+        [self.file.initial.cable_force_n; 4]
+    }
+}
+
+/// The hip and knee joints and the thigh and shank bodies, checked to be the paper's chain.
+fn leg_joints(model: &PlanarModel) -> Result<(usize, usize, usize, usize)> {
+    let joint = |name: &str| -> Result<usize> {
+        let j = model.joint_index(name).ok_or_else(|| Error::Urdf {
+            file: model.source.clone(),
+            message: format!("the cable leg needs a joint named '{name}'"),
+        })?;
+        match model.joints[j].kind {
+            JointKind::Revolute { planar_sign } if planar_sign < 0.0 => Ok(j),
+            _ => Err(Error::Urdf {
+                file: model.source.clone(),
+                message: format!(
+                    "joint '{name}' must be revolute about +y (axis 0 1 0), the paper's positive θ"
+                ),
+            }),
+        }
+    };
+    let hip = joint("hip")?;
+    let knee = joint("knee")?;
+    let thigh = model.joints[hip].child;
+    let shank = model.joints[knee].child;
+    if model.joints[hip].parent != 0 || model.joints[knee].parent != thigh {
+        return Err(Error::Urdf {
+            file: model.source.clone(),
+            message: "expected the chain world -hip-> thigh -knee-> shank".into(),
+        });
+    }
+    Ok((hip, knee, thigh, shank))
+}
+
+/// The four `[[cables]]`: frames on the right bodies, limits that make sense.
+fn cables(
+    scenario: &Scenario,
+    file: &CableLegFile,
+    model: &PlanarModel,
+    thigh: usize,
+    shank: usize,
+) -> Result<(Vec<CableRef>, [CableLimits; 4])> {
+    let bad_at = |key: &str, m: String| scenario.error_at(key, m);
+    if file.cables.len() != 4 {
+        return Err(bad_at(
+            "cables",
+            format!(
+                "expected 4 [[cables]] (two on the thigh, then two on the shank), got {}",
+                file.cables.len()
+            ),
+        ));
+    }
+    let mut cables = Vec::new();
+    let mut limits = [CableLimits {
+        f_min_n: 0.0,
+        f_max_n: 0.0,
+        df_max_n: 0.0,
+    }; 4];
+    for (i, cs) in file.cables.iter().enumerate() {
+        let key = format!("cables[{i}] ('{}')", cs.name);
+        let frame = |what: &str, name: &str| -> Result<usize> {
+            model.frame_index(name).ok_or_else(|| {
+                bad_at(
+                    &format!("cables[{i}].{what}"),
+                    format!(
+                    "{key}.{what} = \"{name}\" is not a frame (a massless link on a fixed joint) in {}",
+                    model.source
+                ),
+                )
+            })
+        };
+        let attachment = frame("attachment", &cs.attachment)?;
+        let anchor = frame("anchor", &cs.anchor)?;
+        let want_body = if i < 2 { thigh } else { shank };
+        if model.frames[attachment].link != want_body {
+            return Err(bad_at(&format!("cables[{i}].attachment"), format!(
+                "{key}.attachment = \"{}\" must be on link '{}' (cables 1-2 on the thigh, 3-4 on the shank)",
+                cs.attachment, model.links[want_body].name
+            )));
+        }
+        if model.frames[anchor].link != 0 {
+            return Err(bad_at(
+                &format!("cables[{i}].anchor"),
+                format!(
+                    "{key}.anchor = \"{}\" must be fixed to the world link '{}'",
+                    cs.anchor, model.links[0].name
+                ),
+            ));
+        }
+        let (lo, hi, d) = (cs.f_min_n, cs.f_max_n, cs.df_max_n);
+        if !(lo.is_finite() && hi.is_finite() && d.is_finite()) || lo < 0.0 || d <= 0.0 {
+            let which = if lo < 0.0 || !lo.is_finite() {
+                "f_min_n"
+            } else {
+                "df_max_n"
+            };
+            return Err(bad_at(
+                &format!("cables[{i}].{which}"),
+                format!(
+                "{key}: f_min_n must be >= 0 and df_max_n > 0, got f_min_n = {lo}, df_max_n = {d}"
+            ),
+            ));
+        }
+        if lo > hi {
+            return Err(bad_at(
+                &format!("cables[{i}].f_min_n"),
+                format!("{key}: f_min_n = {lo} N is greater than f_max_n = {hi} N"),
+            ));
+        }
+        limits[i] = CableLimits {
+            f_min_n: lo,
+            f_max_n: hi,
+            df_max_n: d,
+        };
+        cables.push(CableRef {
+            name: cs.name.clone(),
+            attachment,
+            anchor,
+        });
+    }
+    Ok((cables, limits))
+}
+
+/// Builds the paper's analytic model from a planar model with joints `hip` and `knee` and the
+/// given cables as `(cuff frame, anchor frame)` indices, checking that the model has the paper's
+/// shape (see [`super::dynamics`] for the axis mapping). `gravity` in m/s².
+pub fn analytic_model(
+    model: &PlanarModel,
+    cables: &[(usize, usize)],
+    gravity: f64,
+) -> Result<LegModel> {
+    let err = |m: String| Error::Urdf {
+        file: model.source.clone(),
+        message: m,
+    };
+    let find = |name: &str| {
+        model
+            .joint_index(name)
+            .ok_or_else(|| err(format!("the cable leg needs a joint named '{name}'")))
+    };
+    let (hip, knee) = (find("hip")?, find("knee")?);
+    // The analytic model's coordinates are (hip, knee) in the model's joint order.
+    if model.ndofs() != 2 || hip != 0 || knee != 1 {
+        return Err(err(format!(
+            "the cable leg has exactly two moving joints, 'hip' then 'knee'; this model has {}: {}",
+            model.ndofs(),
+            model
+                .joints
+                .iter()
+                .map(|j| j.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    let hj = &model.joints[hip];
+    let kj = &model.joints[knee];
+    let (thigh, shank) = (&model.links[hj.child], &model.links[kj.child]);
+    let on_axis = |what: &str, p: [f64; 2]| -> Result<f64> {
+        if p[0].abs() > TOL || p[1] > 0.0 {
+            return Err(err(format!(
+                "{what} must lie on the segment axis, straight below its joint (x = 0, z <= 0), got x = {}, z = {}",
+                p[0], p[1]
+            )));
+        }
+        Ok(-p[1])
+    };
+    if hj.parent_from_joint.angle.abs() > TOL || kj.parent_from_joint.angle.abs() > TOL {
+        return Err(err(
+            "joints 'hip' and 'knee' must have no rpy rotation".into()
+        ));
+    }
+    let l1 = on_axis("joint 'knee' origin", kj.parent_from_joint.translation)?;
+    let c1 = on_axis(
+        &format!("link '{}' centre of mass", thigh.name),
+        thigh.com_in_link,
+    )?;
+    let c2 = on_axis(
+        &format!("link '{}' centre of mass", shank.name),
+        shank.com_in_link,
+    )?;
+    let spring = |j: &crate::model::Joint| j.spring.map(|s| s.stiffness).unwrap_or(0.0);
+    for j in [hj, kj] {
+        if j.spring.is_some_and(|s| s.reference.abs() > TOL) {
+            return Err(err(format!(
+                "joint '{}': the paper's springs rest at 0 (Eq. 4)",
+                j.name
+            )));
+        }
+    }
+    let params = LegParams {
+        mass_kg: [thigh.mass_kg, shank.mass_kg],
+        thigh_length_m: l1,
+        com_m: [c1, c2],
+        inertia_kgm2: [thigh.inertia_kgm2, shank.inertia_kgm2],
+        stiffness_nm_per_rad: [spring(hj), spring(kj)],
+        damping_nms_per_rad: [hj.damping, kj.damping],
+        gravity_mps2: gravity,
+    };
+    let hip_at = hj.parent_from_joint.translation;
+    let geometry = cables
+        .iter()
+        .map(|&(attachment, anchor)| {
+            let a = &model.frames[attachment];
+            let [x, z] = a.point_in_link;
+            let anchor = model.frames[anchor].point_in_link;
+            CableGeometry {
+                segment: if a.link == hj.child {
+                    Segment::Thigh
+                } else {
+                    Segment::Shank
+                },
+                d_m: -z,
+                w_m: -x,
+                anchor_m: paper_to_plane([anchor[0] - hip_at[0], anchor[1] - hip_at[1]]),
+            }
+        })
+        .collect();
+    Ok(LegModel {
+        params,
+        cables: geometry,
+    })
+}
