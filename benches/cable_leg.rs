@@ -98,9 +98,11 @@ fn benches(c: &mut Criterion) {
             BatchSize::SmallInput,
         )
     });
-    let one_second =
-        rehabsim::robots::prepare(&scenario("cable_leg_passive", &["scenario.duration_s=1", "metrics.steady_state_from_s=0.5"]))
-            .expect("prepares");
+    let one_second = rehabsim::robots::prepare(&scenario(
+        "cable_leg_passive",
+        &["scenario.duration_s=1", "metrics.steady_state_from_s=0.5"],
+    ))
+    .expect("prepares");
     c.bench_function("cosim_1000_steps", |b| {
         b.iter(|| one_second.simulate(false).expect("runs"))
     });

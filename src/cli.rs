@@ -137,7 +137,12 @@ pub struct Timed {
 
 /// Prepares a scenario, runs it and writes its recording; times the run and the recording.
 pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool) -> Result<Timed> {
-    record_prepared(robots::prepare(scenario)?.as_ref(), scenario, rrd, keep_trace)
+    record_prepared(
+        robots::prepare(scenario)?.as_ref(),
+        scenario,
+        rrd,
+        keep_trace,
+    )
 }
 
 /// Runs a prepared scenario and writes its recording; times both.

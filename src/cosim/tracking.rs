@@ -205,7 +205,12 @@ impl TrackingErrors {
     }
 
     /// Writes `error_crossings_per_period`, `classification` and `steady_state_from_s`.
-    pub fn write_classification(&self, m: &mut Metrics, period_s: f64, thresholds: &Classification) {
+    pub fn write_classification(
+        &self,
+        m: &mut Metrics,
+        period_s: f64,
+        thresholds: &Classification,
+    ) {
         m.number(
             "error_crossings_per_period",
             self.crossings_per_period(period_s),

@@ -166,8 +166,16 @@ impl PlanarModel {
     /// by name.
     pub fn combine(models: &[PlanarModel]) -> crate::Result<PlanarModel> {
         let mut out = PlanarModel {
-            name: models.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join("+"),
-            source: models.iter().map(|m| m.source.as_str()).collect::<Vec<_>>().join(" + "),
+            name: models
+                .iter()
+                .map(|m| m.name.as_str())
+                .collect::<Vec<_>>()
+                .join("+"),
+            source: models
+                .iter()
+                .map(|m| m.source.as_str())
+                .collect::<Vec<_>>()
+                .join(" + "),
             links: Vec::new(),
             joints: Vec::new(),
             frames: Vec::new(),

@@ -14,6 +14,10 @@
 //!   and a robot link): a force proportional to their separation and relative velocity, and an
 //!   optional torsional part on the two bodies' relative rotation.
 //!
+//! Lengths, stretches and directions are evaluated at the ends' positions a fraction of a step
+//! ahead ([`World::force_lookahead_s`]), so that the force rapier holds over its substeps does
+//! the work of the potential it comes from; rates at the current velocities.
+//!
 //! # Limitations
 //! - A pulley end measures the tangent point's angle from its direction when the element was
 //!   made, wrapped to (−π, π]: the cable's direction must turn by less than half a turn over a run
@@ -125,10 +129,24 @@ impl ElasticCable {
         cable
     }
 
-    /// The cable's state in `world` with rest length `rest_length_m`, without applying it.
+    /// The cable's state now in `world` with rest length `rest_length_m` (what a load cell on
+    /// it reads; its energy), without applying it.
     pub fn state(&self, world: &World, rest_length_m: f64) -> CableState {
-        let p = world.frame_position(self.to);
-        let c = world.frame_position(self.from);
+        self.state_at(world, rest_length_m, false)
+    }
+
+    fn state_at(&self, world: &World, rest_length_m: f64, ahead: bool) -> CableState {
+        let (p, c) = if ahead {
+            (
+                world.frame_position_ahead(self.to),
+                world.frame_position_ahead(self.from),
+            )
+        } else {
+            (
+                world.frame_position(self.to),
+                world.frame_position(self.from),
+            )
+        };
         let (t, length) = match self.pulley {
             None => {
                 let span = (p[0] - c[0]).hypot(p[1] - c[1]);
@@ -174,9 +192,10 @@ impl ElasticCable {
     }
 
     /// Applies the cable's tension for this step (on the `from` body at its leaving point,
-    /// towards `to`; on the `to` body at its end, towards `from`) and returns its state.
+    /// towards `to`; on the `to` body at its end, towards `from`), evaluated a fraction of the
+    /// step ahead (see the module docs), and returns that state.
     pub fn apply(&self, world: &mut World, rest_length_m: f64) -> CableState {
-        let s = self.state(world, rest_length_m);
+        let s = self.state_at(world, rest_length_m, true);
         if s.tension_n > 0.0 {
             let f = [s.tension_n * s.direction[0], s.tension_n * s.direction[1]];
             world.apply_force_at_point(world.frame_link(self.from), f, s.from_point);
@@ -248,8 +267,8 @@ impl Bushing {
     /// A translational bushing between frames `a` and `b` resting at the world's current pose
     /// (its torsional part off; set `torsion_*` to add one).
     pub fn new(world: &World, a: usize, b: usize, stiffness: f64, damping: f64) -> Self {
-        let rest = world.link_pose(world.frame_link(b)).angle
-            - world.link_pose(world.frame_link(a)).angle;
+        let rest =
+            world.link_pose(world.frame_link(b)).angle - world.link_pose(world.frame_link(a)).angle;
         Self {
             a,
             b,
@@ -261,9 +280,21 @@ impl Bushing {
         }
     }
 
-    /// The bushing's state in `world`, without applying it.
+    /// The bushing's state now in `world` (what a load cell on it reads; its energy), without
+    /// applying it.
     pub fn state(&self, world: &World) -> BushingState {
-        let (pa, pb) = (world.frame_position(self.a), world.frame_position(self.b));
+        self.state_at(world, false)
+    }
+
+    fn state_at(&self, world: &World, ahead: bool) -> BushingState {
+        let (pa, pb) = if ahead {
+            (
+                world.frame_position_ahead(self.a),
+                world.frame_position_ahead(self.b),
+            )
+        } else {
+            (world.frame_position(self.a), world.frame_position(self.b))
+        };
         let (va, vb) = (world.frame_velocity(self.a), world.frame_velocity(self.b));
         let d = [pa[0] - pb[0], pa[1] - pb[1]];
         let dv = [va[0] - vb[0], va[1] - vb[1]];
@@ -272,19 +303,19 @@ impl Bushing {
             -self.stiffness_n_per_m * d[1] - self.damping_ns_per_m * dv[1],
         ];
         let (la, lb) = (world.frame_link(self.a), world.frame_link(self.b));
-        let (twist, torque) = if self.torsion_nm_per_rad > 0.0 || self.torsion_damping_nms_per_rad > 0.0
-        {
-            let rel = world.link_pose(lb).angle - world.link_pose(la).angle;
-            let twist = wrap_pi(rel - self.rest_angle_rad);
-            let rate = world.link_angular_velocity(lb) - world.link_angular_velocity(la);
-            // On a: turns it towards b's rotation.
-            (
-                twist,
-                self.torsion_nm_per_rad * twist + self.torsion_damping_nms_per_rad * rate,
-            )
-        } else {
-            (0.0, 0.0)
-        };
+        let (twist, torque) =
+            if self.torsion_nm_per_rad > 0.0 || self.torsion_damping_nms_per_rad > 0.0 {
+                let rel = world.link_pose(lb).angle - world.link_pose(la).angle;
+                let twist = wrap_pi(rel - self.rest_angle_rad);
+                let rate = world.link_angular_velocity(lb) - world.link_angular_velocity(la);
+                // On a: turns it towards b's rotation.
+                (
+                    twist,
+                    self.torsion_nm_per_rad * twist + self.torsion_damping_nms_per_rad * rate,
+                )
+            } else {
+                (0.0, 0.0)
+            };
         BushingState {
             stretch_m: d,
             force_on_a_n: f,
@@ -294,9 +325,10 @@ impl Bushing {
         }
     }
 
-    /// Applies the bushing for this step and returns its state.
+    /// Applies the bushing for this step, evaluated a fraction of the step ahead (see the
+    /// module docs), and returns that state.
     pub fn apply(&self, world: &mut World) -> BushingState {
-        let s = self.state(world);
+        let s = self.state_at(world, true);
         let (la, lb) = (world.frame_link(self.a), world.frame_link(self.b));
         let f = s.force_on_a_n;
         world.apply_force_at_point(la, f, s.points[0]);

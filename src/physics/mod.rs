@@ -74,6 +74,10 @@ pub struct World {
     bodies: Vec<RigidBodyHandle>,
     /// Whether each body is a fixed root.
     fixed: Vec<bool>,
+    /// Per body: mass (kg), COM in the link frame (m) and inertia about it (kg·m²).
+    inertia: Vec<(f64, [f64; 2], f64)>,
+    /// Per body: its joint's slot (None for a fixed root).
+    body_joint: Vec<Option<usize>>,
     joints: Vec<JointSlot>,
     frames: Vec<(usize, [f64; 2])>,
     steps: u64,
@@ -189,7 +193,17 @@ impl World {
         let mut world = Self {
             physics,
             bodies,
-            fixed: model.links.iter().map(|l| l.parent_joint.is_none()).collect(),
+            fixed: model
+                .links
+                .iter()
+                .map(|l| l.parent_joint.is_none())
+                .collect(),
+            inertia: model
+                .links
+                .iter()
+                .map(|l| (l.mass_kg, l.com_in_link, l.inertia_kgm2))
+                .collect(),
+            body_joint: model.links.iter().map(|l| l.parent_joint).collect(),
             joints,
             frames: model
                 .frames
@@ -256,6 +270,35 @@ impl World {
     /// Physics step, s.
     pub fn dt_s(&self) -> f64 {
         self.physics.integration_parameters.dt
+    }
+
+    /// How far ahead of the step's start a force that depends on position is evaluated, s:
+    /// dt·(N − 1)/(2N) for rapier's N substeps (`solver_iterations`). rapier holds a user
+    /// force constant over its N substeps while the bodies move; a force taken at the step's
+    /// start then does more work than the potential it comes from gives back, and a stiff
+    /// spring-damper gains energy linearly in time (measured: +0.5 J in 1.5 s for a 200 N/m
+    /// bushing between two pendulums at dt = 0.5 ms, N = 4). Taken at the mean of the substeps'
+    /// start positions, it does the work that evaluating it at every substep would: the
+    /// energy then stays within ±0.02 J, as with N = 1 (`tests/physics_elements.rs`).
+    pub fn force_lookahead_s(&self) -> f64 {
+        let n = self
+            .physics
+            .integration_parameters
+            .num_solver_iterations
+            .max(1) as f64;
+        self.dt_s() * (n - 1.0) / (2.0 * n)
+    }
+
+    /// A frame's position [`World::force_lookahead_s`] ahead at its current velocity, m: where
+    /// a position-dependent force on it is evaluated.
+    pub fn frame_position_ahead(&self, frame: usize) -> [f64; 2] {
+        let p = self.frame_position(frame);
+        let h = self.force_lookahead_s();
+        if h == 0.0 {
+            return p;
+        }
+        let v = self.frame_velocity(frame);
+        [p[0] + h * v[0], p[1] + h * v[1]]
     }
 
     /// Sets joint coordinates `q` and rates `qd` (model convention, one per joint).
@@ -353,19 +396,38 @@ impl World {
         [w.x, w.y]
     }
 
-    /// World velocity of a frame's point, m/s.
-    pub fn frame_velocity(&self, frame: usize) -> [f64; 2] {
-        let (link, p) = self.frames[frame];
-        let rb = &self.physics.bodies[self.bodies[link]];
-        let w = rb.position().transform_point(v(p));
-        let vel = rb.velocity_at_point(w);
-        [vel.x, vel.y]
+    /// A body's state of motion: its centre of mass in the world (m), the COM's velocity (m/s)
+    /// and its angular velocity (rad/s). Velocities come from the multibody's generalised
+    /// velocities through its body Jacobian: rapier's own rigid-body velocities lag behind by a
+    /// substep after a step (it does not refresh them on the last substep).
+    fn body_motion(&self, link: usize) -> ([f64; 2], [f64; 2], f64) {
+        let pose = self.physics.bodies[self.bodies[link]].position();
+        let com = pose.transform_point(v(self.inertia[link].1));
+        let com = [com.x, com.y];
+        let Some(slot) = self.body_joint[link].map(|j| &self.joints[j]) else {
+            return (com, [0.0, 0.0], 0.0);
+        };
+        let Some(mb) = slot
+            .multibody
+            .and_then(|i| self.physics.multibody_joints.get_multibody(i))
+        else {
+            return (com, [f64::NAN, f64::NAN], f64::NAN);
+        };
+        let vel = mb.body_jacobian(slot.link_id) * mb.generalized_velocity();
+        (com, [vel[0], vel[1]], vel[2])
     }
 
     /// World velocity of the material point of body `link` now at world point `point`, m/s.
     pub fn velocity_at_point(&self, link: usize, point: [f64; 2]) -> [f64; 2] {
-        let vel = self.physics.bodies[self.bodies[link]].velocity_at_point(v(point));
-        [vel.x, vel.y]
+        let (com, vc, w) = self.body_motion(link);
+        let r = [point[0] - com[0], point[1] - com[1]];
+        [vc[0] - w * r[1], vc[1] + w * r[0]]
+    }
+
+    /// World velocity of a frame's point, m/s.
+    pub fn frame_velocity(&self, frame: usize) -> [f64; 2] {
+        let (link, _) = self.frames[frame];
+        self.velocity_at_point(link, self.frame_position(frame))
     }
 
     /// The body a frame is fixed to.
@@ -385,16 +447,18 @@ impl World {
 
     /// Angular velocity of a body, rad/s (counter-clockwise in the plane).
     pub fn link_angular_velocity(&self, link: usize) -> f64 {
-        self.physics.bodies[self.bodies[link]].angvel()
+        self.body_motion(link).2
     }
 
-    /// Kinetic energy of every moving body, as the engine holds their velocities, J.
+    /// Kinetic energy of every moving body, J.
     pub fn kinetic_energy(&self) -> f64 {
-        self.bodies
-            .iter()
-            .zip(&self.fixed)
-            .filter(|(_, fixed)| !**fixed)
-            .map(|(h, _)| self.physics.bodies[*h].kinetic_energy())
+        (0..self.bodies.len())
+            .filter(|&l| !self.fixed[l])
+            .map(|l| {
+                let (_, vc, w) = self.body_motion(l);
+                let (m, _, i) = self.inertia[l];
+                0.5 * m * (vc[0] * vc[0] + vc[1] * vc[1]) + 0.5 * i * w * w
+            })
             .sum()
     }
 
@@ -402,13 +466,11 @@ impl World {
     /// of the world frame).
     pub fn gravity_potential_energy(&self) -> f64 {
         let g = self.physics.gravity;
-        self.bodies
-            .iter()
-            .zip(&self.fixed)
-            .filter(|(_, fixed)| !**fixed)
-            .map(|(h, _)| {
-                let rb = &self.physics.bodies[*h];
-                -rb.mass() * g.dot(rb.center_of_mass())
+        (0..self.bodies.len())
+            .filter(|&l| !self.fixed[l])
+            .map(|l| {
+                let (com, _, _) = self.body_motion(l);
+                -self.inertia[l].0 * (g.x * com[0] + g.y * com[1])
             })
             .sum()
     }

@@ -336,7 +336,6 @@ impl Controller {
         m.mass_matrix(q) * acc + m.coriolis(q, qd) + m.damping(qd) + m.spring(q) + m.gravity(q)
             - Vector2::new(tau_hat[0], tau_hat[1])
     }
-
 }
 
 impl crate::cosim::Controller for Controller {

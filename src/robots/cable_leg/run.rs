@@ -101,7 +101,10 @@ impl Plant for LegPlant<'_, '_> {
         let n = &mut self.noise;
         Sensors {
             t_s: at.t_s,
-            q: [n.add(q[0], s.angle_noise_rad), n.add(q[1], s.angle_noise_rad)],
+            q: [
+                n.add(q[0], s.angle_noise_rad),
+                n.add(q[1], s.angle_noise_rad),
+            ],
             qd: [
                 n.add(qd[0], s.rate_noise_radps),
                 n.add(qd[1], s.rate_noise_radps),
@@ -207,10 +210,7 @@ impl Plant for LegPlant<'_, '_> {
             // Eq. (16): τ_net = M(θ)θ̈ + C′(θ, θ̇)θ̇, from the engine's motion over this step.
             let m = &self.setup.truth;
             let dt = world.dt_s();
-            let acc = Vector2::new(
-                (qd[0] - start.qd[0]) / dt,
-                (qd[1] - start.qd[1]) / dt,
-            );
+            let acc = Vector2::new((qd[0] - start.qd[0]) / dt, (qd[1] - start.qd[1]) / dt);
             let net = m.mass_matrix(&start.q) * acc + m.coriolis(&start.q, &start.qd);
             let sd = self.setup.file.sensors.torque_noise_nm;
             self.meter = Some([self.noise.add(net.x, sd), self.noise.add(net.y, sd)]);
@@ -300,11 +300,23 @@ impl Setup {
         C: cosim::Controller<Sensors = Sensors, Command = Command>,
     {
         match self.file.patient.mode {
-            super::config::Mode::Passive => {
-                self.simulate(controller, None, keep_trace || sink.is_some(), sink, None, log)
-            }
+            super::config::Mode::Passive => self.simulate(
+                controller,
+                None,
+                keep_trace || sink.is_some(),
+                sink,
+                None,
+                log,
+            ),
             super::config::Mode::ActiveAssistive => reference::with_reference(self, |r| {
-                self.simulate(controller, Some(r), keep_trace || sink.is_some(), sink, None, log)
+                self.simulate(
+                    controller,
+                    Some(r),
+                    keep_trace || sink.is_some(),
+                    sink,
+                    None,
+                    log,
+                )
             }),
         }
     }
