@@ -21,9 +21,9 @@ fn free_swing_agrees_within_0_06_deg_and_converges_at_first_order() {
     let r = validate("validate_cable_leg_free_swing", &[]).unwrap();
     assert_eq!(r.coordinates, ["hip", "knee"]);
     assert!(
-        r.max_abs_diff_deg.iter().all(|d| *d <= 0.06),
+        r.max_abs_diff.iter().all(|d| *d <= 0.06),
         "{:?}",
-        r.max_abs_diff_deg
+        r.max_abs_diff
     );
     // The swing is a real one: the angles range over tens of degrees.
     let knee_range = r
@@ -38,7 +38,9 @@ fn free_swing_agrees_within_0_06_deg_and_converges_at_first_order() {
         (0.8..=1.2).contains(&order),
         "order {order}, errors {errs:?}"
     );
-    assert!(errs[2] < errs[1] && errs[1] < errs[0]);
+    for e in &errs {
+        assert!(e[2] < e[1] && e[1] < e[0], "{errs:?}");
+    }
     assert!(
         r.mass_matrix_max_rel_error <= 1e-6,
         "{}",
@@ -79,7 +81,7 @@ fn the_printed_mass_matrix_entry_m11_is_reported_and_nothing_else() {
         json["metrics"]["printed_equation_mismatches"][0]["entry"],
         "M11"
     );
-    assert!(json["metrics"]["max_abs_diff_deg"]["knee"]
+    assert!(json["metrics"]["max_abs_diff"]["knee_deg"]
         .as_f64()
         .is_some());
     assert!(json["metrics"]["energy_drift_pct"].as_f64().is_some());
@@ -89,9 +91,9 @@ fn the_printed_mass_matrix_entry_m11_is_reported_and_nothing_else() {
 fn replayed_passive_cable_forces_agree_within_0_1_deg() {
     let r = validate("validate_cable_leg_driven", &["validate.convergence=false"]).unwrap();
     assert!(
-        r.max_abs_diff_deg.iter().all(|d| *d <= 0.1),
+        r.max_abs_diff.iter().all(|d| *d <= 0.1),
         "{:?}",
-        r.max_abs_diff_deg
+        r.max_abs_diff
     );
     // The replay moves the leg along the paper's path: the hip goes to about -60 deg.
     let lowest = r
@@ -129,9 +131,9 @@ fn a_ten_percent_mass_error_is_caught() {
     )
     .unwrap();
     assert!(
-        d.max_abs_diff_deg.iter().any(|x| *x > 0.5),
+        d.max_abs_diff.iter().any(|x| *x > 0.5),
         "{:?}",
-        d.max_abs_diff_deg
+        d.max_abs_diff
     );
 }
 

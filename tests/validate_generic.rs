@@ -98,7 +98,7 @@ fn a_one_dof_pendulum_validates_through_the_same_machinery() {
         identification_states: vec![(vec![0.3], vec![1.0]), (vec![-1.0], vec![0.0])],
     };
     let r = validate(&exp, true).unwrap();
-    assert!(r.max_abs_diff_deg[0] < 0.1, "{:?}", r.max_abs_diff_deg);
+    assert!(r.max_abs_diff[0] < 0.1, "{:?}", r.max_abs_diff);
     let order = r.convergence.as_ref().unwrap().1;
     assert!((0.8..=1.2).contains(&order), "{order}");
     assert!(r.mass_matrix_max_rel_error < 1e-6);

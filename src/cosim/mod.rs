@@ -171,9 +171,9 @@ impl Schedule {
         })
     }
 
-    /// Control steps in the run (the first at t = 0 included).
+    /// Control steps in the run: one at t = 0 and every period after it, before the end.
     pub fn control_steps(&self) -> u64 {
-        self.total_steps / self.steps_per_control.max(1) + 1
+        self.total_steps.div_ceil(self.steps_per_control.max(1))
     }
 }
 

@@ -6,18 +6,20 @@
 //! physics side, both from the same recorded time series). This module then
 //! - integrates the analytic model with RK4 at `dt / reference_substeps`,
 //! - runs the physics at dt (and at dt/2, dt/4 for the observed convergence order),
-//! - compares the trajectories (max and RMS difference per coordinate) and, for a conservative
-//!   run, the drift of the total energy,
+//! - compares the trajectories (max and RMS difference per coordinate, in degrees for a
+//!   revolute and millimetres for a prismatic coordinate) and, for a conservative run, the
+//!   drift of the total energy, relative to the peak kinetic energy of the motion (the energy
+//!   the run exchanges, whatever the zero of the potential),
 //! - identifies the engine's mass matrix, gravity and Coriolis forces at sampled states from its
 //!   response to unit generalised forces over one tiny step, and checks the derived model and the
 //!   paper's printed entries against them.
 
+mod report;
+
 use crate::error::{Error, Result};
-use crate::model::PlanarModel;
+use crate::model::{JointKind, PlanarModel};
 use crate::physics::{PhysicsSettings, World};
-use crate::trace::{rgb, GeometryKind, Layout, Trace};
 use nalgebra::{DMatrix, DVector};
-use serde_json::{json, Value};
 
 pub use crate::analytic::{AnalyticModel, InputFn, PrintedEntry, Quantity, StateFn};
 
@@ -84,6 +86,41 @@ pub struct Mismatch {
     pub max_rel_error: f64,
 }
 
+/// The unit a coordinate is reported in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Unit {
+    /// A revolute coordinate, in degrees.
+    Deg,
+    /// A prismatic coordinate, in millimetres.
+    Mm,
+}
+
+impl Unit {
+    /// The unit of joint `kind`'s coordinate.
+    pub fn of(kind: JointKind) -> Unit {
+        match kind {
+            JointKind::Revolute { .. } => Unit::Deg,
+            JointKind::Prismatic { .. } => Unit::Mm,
+        }
+    }
+
+    /// SI (rad or m) to this unit.
+    pub fn from_si(self, x: f64) -> f64 {
+        match self {
+            Unit::Deg => x.to_degrees(),
+            Unit::Mm => 1000.0 * x,
+        }
+    }
+
+    /// Its symbol, as in the CSV columns and JSON keys (`deg`, `mm`).
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Unit::Deg => "deg",
+            Unit::Mm => "mm",
+        }
+    }
+}
+
 /// The validation's results.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Report {
@@ -93,23 +130,28 @@ pub struct Report {
     pub robot: String,
     /// Coordinate names.
     pub coordinates: Vec<String>,
+    /// The unit each coordinate's figures are in.
+    pub units: Vec<Unit>,
     /// The physics at the base step.
     pub physics: Trajectory,
     /// The RK4 reference.
     pub analytic: Trajectory,
-    /// Max |physics − analytic| per coordinate, deg (or m).
-    pub max_abs_diff_deg: Vec<f64>,
-    /// RMS difference per coordinate, deg.
-    pub rms_diff_deg: Vec<f64>,
+    /// Max |physics − analytic| per coordinate, in its unit.
+    pub max_abs_diff: Vec<f64>,
+    /// RMS difference per coordinate, in its unit.
+    pub rms_diff: Vec<f64>,
     /// Total energy along the physics trajectory, J (per sample).
     pub energy_physics_j: Vec<f64>,
     /// Total energy along the analytic trajectory, J (per sample).
     pub energy_analytic_j: Vec<f64>,
-    /// Energy drift of the physics over the run (conservative runs), J and % of the initial
-    /// energy above the lowest state.
+    /// The energy drift's reference: the peak kinetic energy along the analytic trajectory, J.
+    pub energy_reference_j: f64,
+    /// Energy drift of the physics over the run (conservative runs): the largest departure
+    /// from the initial energy, J, and as a % of [`Report::energy_reference_j`].
     pub energy_drift: Option<(f64, f64)>,
-    /// Max differences at dt, dt/2, dt/4 (deg), and the observed order.
-    pub convergence: Option<(Vec<f64>, f64)>,
+    /// Max difference per coordinate (in its unit) at dt, dt/2, dt/4, and the observed order
+    /// (the lowest of the coordinates').
+    pub convergence: Option<(Vec<[f64; 3]>, f64)>,
     /// Largest relative error of the derived mass matrix against the engine's.
     pub mass_matrix_max_rel_error: f64,
     /// Largest relative error of the derived gravity against the engine's.
@@ -124,10 +166,6 @@ pub struct Report {
 
 /// Printed entries disagreeing with the engine by more than this are reported as mismatches.
 pub const PRINTED_TOLERANCE: f64 = 1e-3;
-
-fn to_deg(x: f64) -> f64 {
-    x.to_degrees()
-}
 
 /// Runs the physics at step `dt`, sampling at multiples of `sample_dt`.
 fn run_physics(exp: &PhysicsCase, dt: f64, sample_dt: f64) -> Result<Trajectory> {
@@ -193,14 +231,35 @@ fn run_analytic(exp: &Experiment, sample_dt: f64, substeps: usize) -> Trajectory
     out
 }
 
-fn max_diff(a: &Trajectory, b: &Trajectory) -> Vec<f64> {
-    let n = a.q.first().map(Vec::len).unwrap_or(0);
-    (0..n)
-        .map(|j| {
+/// Max |a − b| per coordinate, each in its unit.
+fn max_diff(a: &Trajectory, b: &Trajectory, units: &[Unit]) -> Vec<f64> {
+    units
+        .iter()
+        .enumerate()
+        .map(|(j, u)| {
             a.q.iter()
                 .zip(&b.q)
-                .map(|(x, y)| to_deg((x[j] - y[j]).abs()))
+                .map(|(x, y)| u.from_si((x[j] - y[j]).abs()))
                 .fold(0.0, f64::max)
+        })
+        .collect()
+}
+
+/// The unit of each of the analytic model's coordinates: its joint's in the model (by name,
+/// else by position).
+fn units(exp: &Experiment) -> Vec<Unit> {
+    exp.analytic
+        .coordinates()
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let joint = exp
+                .model
+                .joint_index(c)
+                .or((i < exp.model.joints.len()).then_some(i));
+            joint
+                .map(|j| Unit::of(exp.model.joints[j].kind))
+                .unwrap_or(Unit::Deg)
         })
         .collect()
 }
@@ -319,15 +378,17 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
         };
         Ok((physics, analytic, finer))
     })?;
-    let n = exp.q0.len();
-    let max_abs = max_diff(&physics, &analytic);
-    let rms: Vec<f64> = (0..n)
-        .map(|j| {
+    let units = units(exp);
+    let max_abs = max_diff(&physics, &analytic, &units);
+    let rms: Vec<f64> = units
+        .iter()
+        .enumerate()
+        .map(|(j, u)| {
             let s: f64 = physics
                 .q
                 .iter()
                 .zip(&analytic.q)
-                .map(|(x, y)| to_deg(x[j] - y[j]).powi(2))
+                .map(|(x, y)| u.from_si(x[j] - y[j]).powi(2))
                 .sum();
             (s / physics.q.len().max(1) as f64).sqrt()
         })
@@ -339,6 +400,16 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
             .collect()
     };
     let (energy_physics_j, energy_analytic_j) = (energy(&physics), energy(&analytic));
+    // The energy the motion exchanges: its peak kinetic energy (½ q̇ᵀ M q̇).
+    let energy_reference_j = analytic
+        .q
+        .iter()
+        .zip(&analytic.qd)
+        .map(|(q, qd)| {
+            let v = DVector::from_column_slice(qd);
+            0.5 * v.dot(&(exp.analytic.mass_matrix(q) * &v))
+        })
+        .fold(0.0, f64::max);
     let energy_drift = exp.conservative.then(|| {
         let e = &energy_physics_j;
         let e0 = e[0];
@@ -346,16 +417,18 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
             .iter()
             .map(|x| x - e0)
             .fold(0.0f64, |m, d| if d.abs() > m.abs() { d } else { m });
-        let rest = exp.analytic.energy(&vec![0.0; n], &vec![0.0; n]);
-        (worst, 100.0 * worst.abs() / (e0 - rest).abs().max(1e-12))
+        (worst, 100.0 * worst.abs() / energy_reference_j.max(1e-12))
     });
-    // Errors at dt, dt/2 and dt/4 against the same reference.
+    // Errors at dt, dt/2 and dt/4 against the same reference, per coordinate.
     let convergence = finer.map(|[half, quarter]| {
-        let errs: Vec<f64> = [&physics, &half, &quarter]
-            .iter()
-            .map(|p| max_diff(p, &analytic).into_iter().fold(0.0, f64::max))
+        let per = [&physics, &half, &quarter].map(|p| max_diff(p, &analytic, &units));
+        let errs: Vec<[f64; 3]> = (0..units.len())
+            .map(|j| [per[0][j], per[1][j], per[2][j]])
             .collect();
-        let order = 0.5 * ((errs[0] / errs[1]).log2() + (errs[1] / errs[2]).log2());
+        let order = errs
+            .iter()
+            .map(|e| 0.5 * ((e[0] / e[1]).log2() + (e[1] / e[2]).log2()))
+            .fold(f64::INFINITY, f64::min);
         (errs, order)
     });
 
@@ -392,12 +465,14 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
         scenario: exp.name.clone(),
         robot: exp.robot.clone(),
         coordinates: exp.analytic.coordinates(),
+        units,
         physics,
         analytic,
-        max_abs_diff_deg: max_abs,
-        rms_diff_deg: rms,
+        max_abs_diff: max_abs,
+        rms_diff: rms,
         energy_physics_j,
         energy_analytic_j,
+        energy_reference_j,
         energy_drift,
         convergence,
         mass_matrix_max_rel_error: m_err,
@@ -414,288 +489,4 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
             .collect(),
         printed_tolerance: PRINTED_TOLERANCE,
     })
-}
-
-impl Report {
-    /// The printed entries that disagree with the engine.
-    pub fn mismatches(&self) -> Vec<&Mismatch> {
-        self.printed
-            .iter()
-            .filter(|m| m.max_rel_error > self.printed_tolerance)
-            .collect()
-    }
-
-    /// The JSON report.
-    pub fn to_json(&self) -> Value {
-        let by = |v: &[f64]| -> Value {
-            Value::Object(
-                self.coordinates
-                    .iter()
-                    .cloned()
-                    .zip(v.iter().map(|x| json!(x)))
-                    .collect(),
-            )
-        };
-        json!({
-            "scenario": self.scenario,
-            "robot": self.robot,
-            "metrics": {
-                "max_abs_diff_deg": by(&self.max_abs_diff_deg),
-                "rms_diff_deg": by(&self.rms_diff_deg),
-                "energy_drift_j": self.energy_drift.map(|e| e.0),
-                "energy_drift_pct": self.energy_drift.map(|e| e.1),
-                "convergence_max_diff_deg": self.convergence.as_ref().map(|c| c.0.clone()),
-                "convergence_order": self.convergence.as_ref().map(|c| c.1),
-                "mass_matrix_max_rel_error": self.mass_matrix_max_rel_error,
-                "gravity_max_rel_error": self.gravity_max_rel_error,
-                "coriolis_max_rel_error": self.coriolis_max_rel_error,
-                "printed_equation_mismatches": self.mismatches().iter().map(|m| json!({
-                    "equation": m.equation, "entry": m.entry, "max_rel_error": m.max_rel_error
-                })).collect::<Vec<_>>(),
-                "printed_equation_checks": self.printed.iter().map(|m| json!({
-                    "equation": m.equation, "entry": m.entry, "max_rel_error": m.max_rel_error
-                })).collect::<Vec<_>>(),
-            }
-        })
-    }
-
-    /// The CSV: `t_s`, then `<joint>.physics_deg`, `<joint>.analytic_deg` per coordinate.
-    pub fn to_csv(&self) -> String {
-        let mut s = String::from("t_s");
-        for c in &self.coordinates {
-            s.push_str(&format!(",{c}.physics_deg,{c}.analytic_deg"));
-        }
-        s.push('\n');
-        for (i, t) in self.physics.t.iter().enumerate() {
-            s.push_str(&format!("{t}"));
-            for j in 0..self.coordinates.len() {
-                s.push_str(&format!(
-                    ",{},{}",
-                    to_deg(self.physics.q[i][j]),
-                    to_deg(self.analytic.q[i][j])
-                ));
-            }
-            s.push('\n');
-        }
-        s
-    }
-
-    /// The report as text.
-    pub fn text(&self) -> String {
-        let mut s = format!(
-            "validation {} (robot {}): rapier against the analytic model (RK4)\n",
-            self.scenario, self.robot
-        );
-        s.push_str("| coordinate | max |diff| (deg) | RMS diff (deg) |\n|---|---|---|\n");
-        for (j, c) in self.coordinates.iter().enumerate() {
-            s.push_str(&format!(
-                "| {c} | {:.5} | {:.5} |\n",
-                self.max_abs_diff_deg[j], self.rms_diff_deg[j]
-            ));
-        }
-        if let Some((j, pct)) = self.energy_drift {
-            s.push_str(&format!("energy drift: {j:.3e} J ({pct:.4} %)\n"));
-        }
-        if let Some((errs, order)) = &self.convergence {
-            s.push_str(&format!(
-                "convergence: max diff {:.5} / {:.5} / {:.5} deg at dt, dt/2, dt/4: observed order {order:.3}\n",
-                errs[0], errs[1], errs[2]
-            ));
-        }
-        s.push_str(&format!(
-            "engine vs derived model at sampled states (max relative error): M {:.2e}, g {:.2e}, Coriolis {:.2e}\n",
-            self.mass_matrix_max_rel_error, self.gravity_max_rel_error, self.coriolis_max_rel_error
-        ));
-        s.push_str("printed equations vs engine (max relative error):\n");
-        for m in &self.printed {
-            let verdict = if m.max_rel_error > self.printed_tolerance {
-                "DISAGREES"
-            } else {
-                "agrees"
-            };
-            s.push_str(&format!(
-                "  Eq. {} {}: {:.3e} {verdict}\n",
-                m.equation, m.entry, m.max_rel_error
-            ));
-        }
-        s
-    }
-
-    /// A trace overlaying both trajectories, their difference, and both skeletons.
-    pub fn trace(&self, model: &PlanarModel) -> Trace {
-        let mut t = Trace::default();
-        let colors = [
-            rgb(31, 119, 180),
-            rgb(255, 127, 14),
-            rgb(44, 160, 44),
-            rgb(214, 39, 40),
-        ];
-        let light = [
-            rgb(120, 170, 220),
-            rgb(255, 190, 130),
-            rgb(140, 210, 140),
-            rgb(240, 130, 130),
-        ];
-        let mut ids = Vec::new();
-        for (j, c) in self.coordinates.iter().enumerate() {
-            ids.push((
-                t.add_series(
-                    "validate/angle_deg",
-                    &format!("{c}.physics_deg"),
-                    &format!("{c} physics"),
-                    colors[j % 4],
-                ),
-                t.add_series(
-                    "validate/angle_deg",
-                    &format!("{c}.analytic_deg"),
-                    &format!("{c} analytic"),
-                    light[j % 4],
-                ),
-                t.add_series(
-                    "validate/diff_deg",
-                    &format!("{c}.diff_deg"),
-                    c,
-                    colors[j % 4],
-                ),
-            ));
-        }
-        let energy = (
-            t.add_series(
-                "validate/energy_j",
-                "energy_physics_j",
-                "physics",
-                colors[0],
-            ),
-            t.add_series(
-                "validate/energy_j",
-                "energy_analytic_j",
-                "analytic",
-                light[1],
-            ),
-        );
-        let links = skeleton_links(model);
-        // The root and the corners of the reach, so the 2D view frames the whole motion.
-        let reach: f64 = links.iter().map(|(_, _, tip)| tip[0].hypot(tip[1])).sum();
-        t.statics.push(crate::trace::StaticPoints {
-            path: "validate/body/frame".into(),
-            points: vec![
-                [0.0, 0.0],
-                [-reach, -reach],
-                [reach, -reach],
-                [-reach, reach],
-                [reach, reach],
-            ],
-            labels: vec![
-                model.links[0].name.clone(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-            ],
-            color: rgb(110, 110, 110),
-            radius_m: 0.015,
-        });
-        // One entity per side, one strip per link.
-        let strips = GeometryKind::Strip {
-            strips: links.len(),
-        };
-        let k = 2 * links.len();
-        let body = (
-            t.add_track(
-                "validate/body/physics",
-                strips,
-                k,
-                &[rgb(60, 60, 200)],
-                &[0.02],
-            ),
-            t.add_track(
-                "validate/body/analytic",
-                strips,
-                k,
-                &[rgb(255, 160, 40)],
-                &[0.01],
-            ),
-        );
-        let every = (self.physics.t.len() / 2000).max(1);
-        for i in (0..self.physics.t.len()).step_by(every) {
-            t.begin_sample(self.physics.t[i], i as i64);
-            for (j, id) in ids.iter().enumerate() {
-                let (p, a) = (to_deg(self.physics.q[i][j]), to_deg(self.analytic.q[i][j]));
-                t.push(id.0, p);
-                t.push(id.1, a);
-                t.push(id.2, p - a);
-            }
-            t.push(energy.0, self.energy_physics_j[i]);
-            t.push(energy.1, self.energy_analytic_j[i]);
-            let pp = model.forward_kinematics(&self.physics.q[i]);
-            let pa = model.forward_kinematics(&self.analytic.q[i]);
-            for (_, link, tip) in &links {
-                t.push_points(
-                    body.0,
-                    &[pp[*link].translation, pp[*link].transform_point(*tip)],
-                );
-            }
-            for (_, link, tip) in &links {
-                t.push_points(
-                    body.1,
-                    &[pa[*link].translation, pa[*link].transform_point(*tip)],
-                );
-            }
-        }
-        t.layout = Some(Layout::Horizontal(
-            vec![
-                Layout::Spatial2D {
-                    name: "Physics (blue) and analytic (orange)".into(),
-                    origin: "/validate/body".into(),
-                    contents: vec![],
-                },
-                Layout::Vertical(vec![
-                    Layout::TimeSeries {
-                        name: "Angles (deg)".into(),
-                        origin: "/validate/angle_deg".into(),
-                    },
-                    Layout::TimeSeries {
-                        name: "Physics − analytic (deg)".into(),
-                        origin: "/validate/diff_deg".into(),
-                    },
-                    Layout::TimeSeries {
-                        name: "Total energy (J)".into(),
-                        origin: "/validate/energy_j".into(),
-                    },
-                ]),
-            ],
-            vec![0.35, 0.65],
-        ));
-        t
-    }
-}
-
-/// For every moving body, a segment from its link origin to its farthest child joint or frame.
-fn skeleton_links(model: &PlanarModel) -> Vec<(String, usize, [f64; 2])> {
-    (1..model.links.len())
-        .map(|l| {
-            let mut tip = [0.0, 0.0];
-            let mut best = 0.0;
-            let candidates = model
-                .joints
-                .iter()
-                .filter(|j| j.parent == l)
-                .map(|j| j.parent_from_joint.translation)
-                .chain(
-                    model
-                        .frames
-                        .iter()
-                        .filter(|f| f.link == l)
-                        .map(|f| f.point_in_link),
-                );
-            for p in candidates {
-                let d = p[0].hypot(p[1]);
-                if d > best {
-                    best = d;
-                    tip = p;
-                }
-            }
-            (model.links[l].name.clone(), l, tip)
-        })
-        .collect()
 }
