@@ -73,10 +73,10 @@ pub fn joint_state(
                     return Err(scenario.error_at(
                         &path,
                         format!(
-                            "{path} = {value} is outside joint '{}''s limits [{}, {}] (in the key's unit)",
+                            "{path} = {value} is outside the limits [{}, {}] of joint '{}' (in the key's unit)",
+                            crate::metrics::fmt(lo / factor),
+                            crate::metrics::fmt(hi / factor),
                             model.joints[*j].name,
-                            lo / factor,
-                            hi / factor
                         ),
                     ));
                 }
