@@ -98,21 +98,6 @@ proptest! {
     }
 
     #[test]
-    fn an_unclamped_allocation_reproduces_the_requested_torques(s in situation()) {
-        let (b, a) = allocate_in(&s);
-        let (requested, prev) = (Vector2::from(s.1), s.3);
-        let active = [a.case.thigh, a.case.shank];
-        let unclamped = active.iter().zip(a.unclamped_n).all(|(&i, f)| {
-            (0.1..=100.0).contains(&f) && (f - prev[i]).abs() <= 2.0
-        });
-        if a.acceptable && unclamped {
-            let produced = b * Vector4::from(a.forces_n);
-            prop_assert!((produced - requested).norm() < 1e-8,
-                "requested {requested:?}, produced {produced:?}");
-        }
-    }
-
-    #[test]
     fn the_previous_case_is_kept_when_it_is_acceptable(s in situation()) {
         let (b, a) = allocate_in(&s);
         if let Some(p) = s.2 {
@@ -123,6 +108,73 @@ proptest! {
             }
         }
     }
+}
+
+/// A situation whose request the previous case can meet within one rate step: a pose, a case
+/// with its active tensions, and the torques those tensions moved by up to ±2 N make.
+fn reachable() -> impl Strategy<Value = Situation> {
+    (
+        -1.4f64..0.3,
+        0.0f64..2.0,
+        0usize..4,
+        prop::array::uniform2(2.1f64..97.9),
+        prop::array::uniform2(-1.99f64..1.99),
+    )
+        .prop_map(|(hip, knee, c, active, step)| {
+            let case = Case::ALL[c];
+            let mut prev = [0.1; 4];
+            prev[case.thigh] = active[0];
+            prev[case.shank] = active[1];
+            let mut next = prev;
+            next[case.thigh] += step[0];
+            next[case.shank] += step[1];
+            let q = [hip, knee];
+            let requested = leg().cable_jacobian(&q) * Vector4::from(next);
+            (q, [requested.x, requested.y], Some(case), prev)
+        })
+}
+
+/// When the chosen case's forces need no clamping, the cables produce exactly the requested
+/// torques. The assertion only applies to such cases, so the test counts how many of the
+/// generated situations reached it and fails if too few did. (Of the broad situations of the
+/// other properties none does: a request at random is almost never within one rate step of
+/// the previous tensions; hence the reachable ones here.)
+#[test]
+fn an_unclamped_allocation_reproduces_the_requested_torques() {
+    use proptest::test_runner::{Config, TestCaseError, TestRunner};
+    let cases = 2000;
+    let mut runner = TestRunner::new(Config {
+        cases,
+        failure_persistence: None,
+        ..Config::default()
+    });
+    let reached = std::cell::Cell::new(0u32);
+    let result = runner.run(&reachable(), |s| {
+        let (b, a) = allocate_in(&s);
+        let (requested, prev) = (Vector2::from(s.1), s.3);
+        let active = [a.case.thigh, a.case.shank];
+        let unclamped = active
+            .iter()
+            .zip(a.unclamped_n)
+            .all(|(&i, f)| (0.1..=100.0).contains(&f) && (f - prev[i]).abs() <= 2.0);
+        if a.acceptable && unclamped {
+            reached.set(reached.get() + 1);
+            let produced = b * Vector4::from(a.forces_n);
+            if (produced - requested).norm() >= 1e-8 {
+                return Err(TestCaseError::fail(format!(
+                    "requested {requested:?}, produced {produced:?}"
+                )));
+            }
+        }
+        Ok(())
+    });
+    assert!(result.is_ok(), "{result:?}");
+    // Every reachable situation reaches it: its case is acceptable, so it is kept.
+    assert!(
+        reached.get() == cases,
+        "only {} of {cases} situations reached the assertion",
+        reached.get()
+    );
 }
 
 #[test]

@@ -162,7 +162,8 @@ fn rapier_energy_drift_without_damping_is_small() {
 
 #[test]
 fn damping_removes_energy_at_the_rate_c_theta_dot_squared() {
-    // With damping on, energy falls; it never rises (the springs and gravity are conservative).
+    // With damping C on both joints, dE/dt = -C (θ̇₁² + θ̇₂²): the energy lost up to each
+    // instant equals the dissipation integrated along the engine's motion.
     let (model, leg) =
         leg(&common::leg_urdf_free()
             .replace("<dynamics damping=\"0\"", "<dynamics damping=\"0.2\""));
@@ -170,17 +171,21 @@ fn damping_removes_energy_at_the_rate_c_theta_dot_squared() {
     let q0 = [30f64.to_radians(), 20f64.to_radians()];
     world.set_state(&q0, &[0.0, 0.0]).unwrap();
     let (mut q, mut qd) = ([0.0; 2], [0.0; 2]);
-    let mut last = leg.energy(&q0, &[0.0, 0.0]);
-    let first = last;
+    let e0 = leg.energy(&q0, &[0.0, 0.0]);
+    let (mut dissipated, mut worst) = (0.0f64, 0.0f64);
     for _ in 0..3000 {
         world.step();
         world.joint_positions(&mut q);
         world.joint_velocities(&mut qd);
-        let e = leg.energy(&q, &qd);
-        assert!(e <= last + 1e-4, "energy rose from {last} to {e}");
-        last = e;
+        dissipated += 0.2 * (qd[0] * qd[0] + qd[1] * qd[1]) * world.dt_s();
+        let lost = e0 - leg.energy(&q, &qd);
+        worst = worst.max((lost - dissipated).abs());
     }
-    assert!(last < first - 0.05, "damping took only {} J", first - last);
+    assert!(dissipated > 0.3, "damping took only {dissipated} J");
+    assert!(
+        worst < 0.02 * dissipated,
+        "energy lost and C θ̇² integrated part by {worst} J of {dissipated} J"
+    );
 }
 
 #[test]

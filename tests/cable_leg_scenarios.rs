@@ -67,10 +67,57 @@ fn improved_controller_meets_the_papers_active_assistive_figures() {
     assert!((0.15..0.6).contains(&share), "patient share {share}");
 }
 
+/// A torque series of a run's trace, by its CSV column.
+fn series<'a>(o: &'a RunOutput, csv: &str) -> &'a [f64] {
+    &o.trace
+        .series
+        .iter()
+        .find(|s| s.csv_name == csv)
+        .unwrap_or_else(|| panic!("no series {csv}"))
+        .values
+}
+
 #[test]
-fn the_passive_mode_has_no_patient_torque() {
-    let o = run("cable_leg_passive", &["scenario.duration_s=4"], false);
-    assert_eq!(o.metrics.get("patient_torque_share"), Some(0.0));
+fn the_torque_estimate_recovers_the_bodys_torques_from_meters_that_read_the_engine() {
+    // Eq. (18) from the torque meters of Eq. (17), which read the engine's motion: one control
+    // step late, τ̂ is the patient's and the natural resistive torques, to within what the
+    // engine's discrete step does differently from the model (about 0.012 N m at the hip),
+    // which is small against the patient's torque but not zero: the meters are not the
+    // model's algebra.
+    let o = run("cable_leg_active_assistive", &[], true);
+    for joint in ["hip", "knee"] {
+        let est = series(&o, &format!("estimate_{joint}_nm"));
+        let patient = series(&o, &format!("patient_{joint}_nm"));
+        let resistive = series(&o, &format!("resistive_{joint}_nm"));
+        let rms = |v: &mut dyn Iterator<Item = f64>| {
+            let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+            (s / n as f64).sqrt()
+        };
+        let miss = rms(&mut (2..est.len()).map(|k| est[k] - patient[k - 1] - resistive[k - 1]));
+        let body = rms(&mut patient.iter().copied());
+        assert!(body > 0.3, "{joint}: the patient works ({body} N m RMS)");
+        assert!(
+            miss < 0.01 * body,
+            "{joint}: τ̂ misses the body's torque by {miss} N m RMS"
+        );
+        assert!(
+            miss > 1e-5,
+            "{joint}: τ̂ equals the truth exactly ({miss}): an oracle"
+        );
+    }
+    // In passive mode the patient applies nothing, and τ̂ sees only what the engine does beyond
+    // the model: small against the cable torques.
+    let p = run("cable_leg_passive", &["scenario.duration_s=4"], true);
+    let est = series(&p, "estimate_hip_nm");
+    let cables = series(&p, "cables_hip_nm");
+    let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    assert_eq!(peak(series(&p, "patient_hip_nm")), 0.0);
+    assert!(
+        peak(&est[1..]) < 0.01 * peak(cables),
+        "{} vs {}",
+        peak(est),
+        peak(cables)
+    );
 }
 
 #[test]
@@ -81,7 +128,11 @@ fn same_scenario_and_seed_give_bit_identical_results() {
         "sensors.torque_noise_nm=0.05",
         "controller.model_parameter_error=0.05",
     ];
+    // Two simulations, passive references included: nothing kept from the first run is
+    // replayed in the second.
+    rehabsim::robots::forget_kept();
     let a = run("cable_leg_active_assistive", &set, true);
+    rehabsim::robots::forget_kept();
     let b = run("cable_leg_active_assistive", &set, true);
     assert_eq!(a.metrics, b.metrics);
     assert_eq!(a.trace, b.trace);
@@ -90,6 +141,44 @@ fn same_scenario_and_seed_give_bit_identical_results() {
     other.push("scenario.seed=99");
     let c = run("cable_leg_active_assistive", &other, false);
     assert_ne!(a.metrics, c.metrics);
+}
+
+/// A controller that asks for more than the cables' capacity, and a jump beyond Δf_max.
+struct Overreaching {
+    inner: rehabsim::robots::cable_leg::controller::Controller,
+    k: u32,
+}
+
+impl rehabsim::cosim::Controller for Overreaching {
+    type Sensors = rehabsim::robots::cable_leg::controller::Sensors;
+    type Command = rehabsim::robots::cable_leg::controller::Command;
+    fn update(&mut self, s: &Self::Sensors) -> Self::Command {
+        let mut cmd = self.inner.update(s);
+        self.k += 1;
+        // Three periods with cable 2 at 150 N (above f_max = 100 N, and a jump of up to 150 N).
+        if (50..53).contains(&self.k) {
+            cmd.forces_n[1] = 150.0;
+        }
+        cmd
+    }
+}
+
+#[test]
+fn cable_limit_violations_count_what_the_plant_received() {
+    let path = common::repo("scenarios/cable_leg_passive.toml");
+    let s = Scenario::load(&path, &["scenario.duration_s=3".into()]).unwrap();
+    let setup = rehabsim::robots::cable_leg::Setup::new(&s).unwrap();
+    let honest = setup.run_with(setup.controller(), false).unwrap();
+    assert_eq!(honest.metrics.get("cable_limit_violations"), Some(0.0));
+    let planted = Overreaching {
+        inner: setup.controller(),
+        k: 0,
+    };
+    let o = setup.run_with(planted, false).unwrap();
+    // The three periods at 150 N, and the period after them, whose drop back is a jump beyond
+    // Δf_max: four periods in which the physics received a tension breaking a limit.
+    assert_eq!(o.metrics.get("cable_limit_violations"), Some(4.0));
+    assert_eq!(o.metrics.get_named("peak_force_n", "cable2"), Some(150.0));
 }
 
 #[test]

@@ -25,14 +25,16 @@ fn free_swing_agrees_within_0_06_deg_and_converges_at_first_order() {
         "{:?}",
         r.max_abs_diff
     );
-    // The swing is a real one: the angles range over tens of degrees.
-    let knee_range = r
-        .physics
-        .q
-        .iter()
-        .map(|q| q[1].to_degrees())
-        .fold(f64::MIN, f64::max);
-    assert!(knee_range > 20.0);
+    // The swing is a real one: both angles range over tens of degrees.
+    for j in 0..2 {
+        let (lo, hi) = r
+            .physics
+            .q
+            .iter()
+            .map(|q| q[j].to_degrees())
+            .fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)));
+        assert!(hi - lo > 40.0, "{}: range {lo}..{hi} deg", r.coordinates[j]);
+    }
     let (errs, order) = r.convergence.clone().unwrap();
     assert!(
         (0.8..=1.2).contains(&order),

@@ -148,3 +148,28 @@ pub(super) fn with_reference<T>(
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_streamed_reference_that_stopped_says_why_at_the_step_it_lacks() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        for k in 0..3 {
+            let _ = tx.send(Feed::Value([k as f64, 0.0]));
+        }
+        let _ = tx.send(Feed::Stopped("diverged at t = 0.03 s".into()));
+        let mut r = Reference::streamed(rx);
+        assert_eq!(r.at(2), Ok([2.0, 0.0]));
+        assert_eq!(r.at(3), Err("diverged at t = 0.03 s".to_string()));
+        // A feed that just ends (its run gone) is an error too, never the last value held.
+        let (tx, rx) = std::sync::mpsc::channel();
+        let _ = tx.send(Feed::Value([1.0, 1.0]));
+        drop(tx);
+        let mut r = Reference::streamed(rx);
+        assert_eq!(r.at(0), Ok([1.0, 1.0]));
+        let e = r.at(1).err().unwrap_or_default();
+        assert!(e.contains("ended after 1 control steps"), "{e}");
+    }
+}
