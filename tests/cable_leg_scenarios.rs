@@ -271,3 +271,21 @@ fn an_empty_trace_is_a_valid_empty_recording() {
         s.entities
     );
 }
+
+#[test]
+fn the_robust_scenarios_keep_the_limits_and_the_passive_one_meets_the_papers_figures() {
+    // With a 5 % model error, encoder, rate and torque-meter noise and the resistive torques
+    // within App. A's 5 %: the passive controller still meets the paper's figures; the
+    // active-assistive one does not (the meters' noise and the patient's torque, which changes
+    // every period, both reach τ̂): it is held to what the README reports.
+    let p = run("cable_leg_passive_improved_robust", &[], false);
+    let e = ss(&p);
+    assert!(e[0] <= 0.3 && e[1] <= 1.05 && e[2] <= 0.7, "passive {e:?}");
+    let a = run("cable_leg_active_assistive_improved_robust", &[], false);
+    let e = ss(&a);
+    assert!(e[0] <= 0.6 && e[1] <= 1.2 && e[2] <= 0.8, "active-assistive {e:?}");
+    for o in [&p, &a] {
+        assert_eq!(o.metrics.get("cable_limit_violations"), Some(0.0));
+        assert_eq!(o.metrics.get_text("classification"), Some("stable"));
+    }
+}

@@ -103,6 +103,11 @@ pub struct ControllerSection {
     /// Improvement: extrapolate the delayed torque estimate.
     #[serde(default)]
     pub estimate_extrapolation: bool,
+    /// Robustness: time constant of a first-order low-pass on the torque estimate (18), s
+    /// (default 0: none). The estimate passes the torque meters' noise straight into the
+    /// commanded torques.
+    #[serde(default)]
+    pub estimate_filter_s: f64,
     /// Relative error of the controller's model of the leg (masses, COMs, inertias, springs,
     /// damping): each parameter of its estimate is the true one scaled by 1 + u·error, u uniform
     /// in [−1, 1] from the scenario seed (default 0). A robustness knob of rehabsim's; the

@@ -207,6 +207,9 @@ pub struct ControllerSettings {
     pub hold_compensation: bool,
     /// Improvement: extrapolate the delayed torque estimate τ̂ over the delay.
     pub estimate_extrapolation: bool,
+    /// Time constant of a first-order low-pass on τ̂ against the torque meters' noise, s (0:
+    /// none, the paper's).
+    pub estimate_filter_s: f64,
     /// Cable limits, in cable order.
     pub limits: [CableLimits; 4],
 }
@@ -283,6 +286,7 @@ pub struct Controller {
     previous_q: [f64; 2],
     previous_qd: [f64; 2],
     previous_tau_hat: Option<[f64; 2]>,
+    filtered_tau_hat: Option<[f64; 2]>,
 }
 
 impl Controller {
@@ -302,6 +306,7 @@ impl Controller {
             previous_q: [0.0; 2],
             previous_qd: [0.0; 2],
             previous_tau_hat: None,
+            filtered_tau_hat: None,
         }
     }
 
@@ -356,6 +361,18 @@ impl crate::cosim::Controller for Controller {
             }
             None => [0.0; 2],
         };
+        // Optional first-order low-pass of the estimate (its time constant against the meters'
+        // noise, which (18) passes straight into the torques).
+        if let (Some(prev), true) = (self.filtered_tau_hat, self.settings.estimate_filter_s > 0.0) {
+            let a = self.settings.period_s / (self.settings.period_s + self.settings.estimate_filter_s);
+            tau_hat = [
+                prev[0] + a * (tau_hat[0] - prev[0]),
+                prev[1] + a * (tau_hat[1] - prev[1]),
+            ];
+        }
+        if sensors.torque_meter_prev.is_some() {
+            self.filtered_tau_hat = Some(tau_hat);
+        }
         let raw_tau_hat = tau_hat;
         if self.settings.estimate_extrapolation {
             if let Some(prev) = self.previous_tau_hat {

@@ -83,6 +83,12 @@ impl Setup {
             }
         }
         scenario.check_range(
+            "controller.estimate_filter_s",
+            c.estimate_filter_s,
+            0.0..10.0,
+            "a time constant in seconds",
+        )?;
+        scenario.check_range(
             "controller.model_parameter_error",
             c.model_parameter_error,
             0.0..0.5,
@@ -209,6 +215,7 @@ impl Setup {
             },
             hold_compensation: c.hold_compensation,
             estimate_extrapolation: c.estimate_extrapolation,
+            estimate_filter_s: c.estimate_filter_s,
             limits: self.limits,
         }
     }
