@@ -283,7 +283,10 @@ fn the_robust_scenarios_keep_the_limits_and_the_passive_one_meets_the_papers_fig
     assert!(e[0] <= 0.3 && e[1] <= 1.05 && e[2] <= 0.7, "passive {e:?}");
     let a = run("cable_leg_active_assistive_improved_robust", &[], false);
     let e = ss(&a);
-    assert!(e[0] <= 0.6 && e[1] <= 1.2 && e[2] <= 0.8, "active-assistive {e:?}");
+    assert!(
+        e[0] <= 0.6 && e[1] <= 1.2 && e[2] <= 0.8,
+        "active-assistive {e:?}"
+    );
     for o in [&p, &a] {
         assert_eq!(o.metrics.get("cable_limit_violations"), Some(0.0));
         assert_eq!(o.metrics.get_text("classification"), Some("stable"));

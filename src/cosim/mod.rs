@@ -275,7 +275,7 @@ where
             incomplete = Some(format!("diverged at t = {t:.4} s: {why}"));
             break;
         }
-        if step % spc == 0 {
+        if step.is_multiple_of(spc) {
             if crate::interrupt::requested() {
                 incomplete = Some(format!("interrupted (Ctrl-C) at t = {t:.4} s"));
                 break;

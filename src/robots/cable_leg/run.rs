@@ -196,7 +196,7 @@ impl Plant for LegPlant<'_, '_> {
         for (i, (c, &f)) in self.setup.cables.iter().zip(&cmd.forces_n).enumerate() {
             self.applied[i] = world.apply_cable_tension(c.attachment, c.anchor, f);
         }
-        let first = step % self.setup.schedule.steps_per_control == 0;
+        let first = step.is_multiple_of(self.setup.schedule.steps_per_control);
         self.acc.applied(&self.applied, first);
         let (q, qd) = self.q_of(state);
         let tau_m = self.resistive(&q, &qd);
