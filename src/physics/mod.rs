@@ -15,10 +15,11 @@
 //! - Applied loads (cable tensions, joint efforts, the [`force`] elements) are user forces that
 //!   act for **one** step: [`World::step`] clears them afterwards, so callers re-apply what they
 //!   mean every step.
-//! - Every root link of the model (one per URDF combined into it, see
-//!   [`PlanarModel::combine`]) is its own fixed body, so each tree is its own rapier multibody
-//!   (a human limb beside a robot linkage). Joints, links and frames are addressed by their
-//!   index in the combined model.
+//! - Every subtree hanging from a fixed root link (the root of each URDF combined into the
+//!   model, see [`PlanarModel::combine`]) is its own rapier multibody, rooted at a fixed body
+//!   of its own: a human limb beside a robot linkage, or the branches of one robot (ROMRES's
+//!   limb and its two elevators), each with the mass matrix of its own DOFs only. Joints,
+//!   links and frames are addressed by their index in the combined model.
 //!
 //! # Limitations
 //! - Tree topologies only for now; a closed loop needs a loop-closing impulse joint.
@@ -168,9 +169,22 @@ impl World {
                 };
                 data.set_limits(joint_axis, [a.min(b), a.max(b)]);
             }
+            // A subtree hanging from a fixed root is a multibody of its own, rooted at a fixed
+            // copy of the root: rapier would otherwise make every branch of the root one
+            // multibody, whose mass matrix and Jacobians cost grow with all its DOFs together.
+            let parent = if model.links[joint.parent].parent_joint.is_none() {
+                let p = poses[joint.parent];
+                physics.bodies.insert(
+                    RigidBodyBuilder::fixed()
+                        .pose(Pose::new(v(p.translation), p.angle))
+                        .build(),
+                )
+            } else {
+                bodies[joint.parent]
+            };
             let handle = physics
                 .multibody_joints
-                .insert(bodies[joint.parent], bodies[joint.child], data, true)
+                .insert(parent, bodies[joint.child], data, true)
                 .ok_or_else(|| {
                     Error::Simulation(format!(
                         "joint '{}' would close a kinematic loop; rapier multibodies are trees",

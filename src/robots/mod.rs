@@ -86,6 +86,12 @@ pub trait Prepared: Send + Sync {
     }
 }
 
+/// A scenario's `[reference]` table (published figures by metric key) as [`Prepared::reference`]
+/// returns it.
+pub fn published(reference: &std::collections::BTreeMap<String, f64>) -> Vec<(String, f64)> {
+    reference.iter().map(|(k, v)| (k.clone(), *v)).collect()
+}
+
 /// Every robot this build knows: one line per robot.
 pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg];
 

@@ -80,11 +80,7 @@ impl Prepared for Setup {
     }
 
     fn reference(&self) -> Vec<(String, f64)> {
-        self.file
-            .reference
-            .iter()
-            .map(|(k, v)| (k.clone(), *v))
-            .collect()
+        crate::robots::published(&self.file.reference)
     }
 
     fn metric_names(&self) -> Vec<String> {

@@ -258,12 +258,7 @@ impl Setup {
             sim_time_s: out.sim_time_s,
             physics_steps: out.physics_steps,
             metrics: out.metrics,
-            reference: self
-                .file
-                .reference
-                .iter()
-                .map(|(k, v)| (k.clone(), *v))
-                .collect(),
+            reference: crate::robots::published(&self.file.reference),
             trace: out.trace,
             incomplete: out.incomplete,
         }
