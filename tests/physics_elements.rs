@@ -436,3 +436,40 @@ fn a_cable_wound_on_a_pulley_leaves_it_tangentially_and_turns_it_with_tension_ti
     assert!((s2.length_m - s.length_m).abs() < 1e-12);
     assert!((s2.stretch_m() - (s.stretch_m() - r * 0.3)).abs() < 1e-12);
 }
+
+#[test]
+fn joint_friction_holds_below_its_torque_and_slides_against_exactly_it_above() {
+    let urdf = REEL.replace(
+        "<axis xyz=\"0 -1 0\"/>\n  </joint>",
+        "<axis xyz=\"0 -1 0\"/>\n    <dynamics damping=\"0\" friction=\"0.05\"/>\n  </joint>",
+    );
+    let model = load_str(&urdf, "reel.urdf").unwrap();
+    assert_eq!(model.joints[0].friction, 0.05);
+    let settings = PhysicsSettings {
+        dt_s: 1e-3,
+        gravity_mps2: [0.0, 0.0],
+        ..Default::default()
+    };
+    let run = |torque: f64| {
+        let mut w = World::new(&model, &settings).unwrap();
+        for _ in 0..500 {
+            w.apply_joint_effort(0, torque);
+            w.step();
+        }
+        let (mut q, mut qd) = ([0.0], [0.0]);
+        w.joint_positions(&mut q);
+        w.joint_velocities(&mut qd);
+        (q[0], qd[0])
+    };
+    // Below the friction: it sticks.
+    let (q, qd) = run(0.04);
+    assert!(q.abs() < 1e-6 && qd.abs() < 1e-6, "{q} {qd}");
+    let (q, qd) = run(-0.049);
+    assert!(q.abs() < 1e-6 && qd.abs() < 1e-6, "{q} {qd}");
+    // Above it: it turns at (τ − friction) / I.
+    let (_, qd) = run(0.07);
+    let expect = (0.07 - 0.05) / 2e-4 * 0.5;
+    assert!((qd - expect).abs() < 0.01 * expect, "{qd} vs {expect}");
+    let (_, qd) = run(-0.07);
+    assert!((qd + expect).abs() < 0.01 * expect, "{qd} vs {expect}");
+}

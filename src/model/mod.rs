@@ -110,6 +110,9 @@ pub struct Joint {
     pub parent_from_joint: Pose2,
     /// Viscous damping (URDF `<dynamics damping>`), N·m·s/rad or N·s/m. 0 when absent.
     pub damping: f64,
+    /// Coulomb friction (URDF `<dynamics friction>`): the largest torque (N·m) or force (N) it
+    /// resists with, holding the joint below it. 0 when absent.
+    pub friction: f64,
     /// Coordinate limits `[lower, upper]` in rad or m, when the URDF gives them.
     pub limits: Option<[f64; 2]>,
     /// The passive spring (rehabsim extension `<rehabsim:spring>`), if any.

@@ -10,7 +10,8 @@
 //!   joints whose axis lies in the x–z plane; `fixed` joints whose child is massless: such a child
 //!   is a **frame** (a cuff, a cable anchor), folded into the body it is fixed to.
 //! - Joint and inertial origins may translate in x and z and rotate about y (pitch) only.
-//! - `<dynamics damping>` is honoured (0 when absent), `<limit lower upper>` on revolute and
+//! - `<dynamics damping>` (viscous) and `<dynamics friction>` (Coulomb: the engine holds the
+//!   joint still below it) are honoured (0 when absent), `<limit lower upper>` on revolute and
 //!   prismatic joints, and the extension `<rehabsim:spring stiffness=".." reference=".."/>`
 //!   inside a `<joint>` (namespace `urn:rehabsim`), a passive joint spring (N·m/rad, rad).
 //!
@@ -174,11 +175,14 @@ pub fn load_str(text: &str, source: &str) -> Result<PlanarModel> {
                     )?;
                     let extra = extras.get(&j.name);
                     let damping = j.dynamics.as_ref().map(|d| d.damping).unwrap_or(0.0);
-                    if !damping.is_finite() || damping < 0.0 {
-                        return Err(err(format!(
-                            "joint '{}': <dynamics damping> must be non-negative, got {damping}",
-                            j.name
-                        )));
+                    let friction = j.dynamics.as_ref().map(|d| d.friction).unwrap_or(0.0);
+                    for (what, v) in [("damping", damping), ("friction", friction)] {
+                        if !v.is_finite() || v < 0.0 {
+                            return Err(err(format!(
+                                "joint '{}': <dynamics {what}> must be non-negative, got {v}",
+                                j.name
+                            )));
+                        }
                     }
                     let limits = if matches!(j.joint_type, T::Continuous) || !extra.has_limit {
                         None
@@ -207,6 +211,7 @@ pub fn load_str(text: &str, source: &str) -> Result<PlanarModel> {
                         child: body,
                         parent_from_joint,
                         damping,
+                        friction,
                         limits,
                         spring: extra.spring,
                     });

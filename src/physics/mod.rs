@@ -11,7 +11,8 @@
 //! - Every moving joint is a multibody joint (reduced coordinates). Its damping is the URDF's
 //!   `<dynamics damping>` or zero: rapier's default of 0.1 per DOF is overwritten. Damping and
 //!   joint springs are rapier's implicit per-DOF damping and springs (stable at any stiffness);
-//!   limits use the joint's limit constraint.
+//!   limits use the joint's limit constraint; `<dynamics friction>` is a velocity motor towards
+//!   zero speed whose force is bounded by the friction (implicit Coulomb friction).
 //! - Applied loads (cable tensions, joint efforts, the [`force`] elements) are user forces that
 //!   act for **one** step: [`World::step`] clears them afterwards, so callers re-apply what they
 //!   mean every step.
@@ -245,6 +246,21 @@ impl World {
                 .ok_or_else(|| Error::Simulation("multibody link vanished".into()))?;
             slot.link_id = link_id;
             mb.damping_mut()[dof] = joint.damping;
+            if joint.friction > 0.0 {
+                if let Some(link) = mb.link_mut(link_id) {
+                    // Coulomb friction as an implicit velocity motor: a (nearly) hard constraint
+                    // to zero speed whose impulse is bounded by the friction, so that the joint
+                    // sticks below it and slides against exactly it above; an explicit friction
+                    // torque would need a smoothing far wider than the step allows.
+                    let axis = if slot.axis == 2 {
+                        JointAxis::AngX
+                    } else {
+                        JointAxis::LinX
+                    };
+                    link.joint.data.set_motor_velocity(axis, 0.0, 1e9);
+                    link.joint.data.set_motor_max_force(axis, joint.friction);
+                }
+            }
             if let (Some(spring), Some(link)) = (joint.spring, mb.link_mut(link_id)) {
                 link.joint
                     .set_spring(slot.axis, spring.stiffness, slot.sign * spring.reference);

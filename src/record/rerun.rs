@@ -313,6 +313,18 @@ fn log_styles_as(
             )?,
         }
     }
+    for s in &trace.static_strips {
+        rec.log_static(
+            prefixed(prefix, &s.path),
+            &LineStrips2D::new(
+                s.strips
+                    .iter()
+                    .map(|strip| LineStrip2D::from_iter(strip.iter().map(|&q| screen(q)))),
+            )
+            .with_colors([Color::from_u32(s.color)])
+            .with_radii([Radius::new_scene_units(s.radius_m)]),
+        )?;
+    }
     for s in &trace.statics {
         rec.log_static(
             prefixed(prefix, &s.path),

@@ -8,6 +8,7 @@
 //! Adding a robot is one new folder and one line in [`REGISTRY`].
 
 pub mod cable_leg;
+pub mod romres;
 
 use crate::error::Result;
 use crate::metrics::Metrics;
@@ -93,7 +94,7 @@ pub fn published(reference: &std::collections::BTreeMap<String, f64>) -> Vec<(St
 }
 
 /// Every robot this build knows: one line per robot.
-pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg];
+pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg, &romres::Romres];
 
 /// Names of the robots this build knows.
 pub fn names() -> Vec<&'static str> {

@@ -107,6 +107,19 @@ pub struct StaticPoints {
     pub radius_m: f32,
 }
 
+/// Line strips that never move (a bed, rails), logged once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticStrips {
+    /// Rerun entity path.
+    pub path: String,
+    /// The strips, each a polyline, m.
+    pub strips: Vec<Vec<[f64; 2]>>,
+    /// Colour, RGBA.
+    pub color: u32,
+    /// Line radius, m.
+    pub radius_m: f32,
+}
+
 /// A discrete event (a case switch, a warning).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
@@ -197,8 +210,10 @@ pub struct Trace {
     pub series: Vec<Series>,
     /// Moving geometry.
     pub geometry: Vec<GeometryTrack>,
-    /// Static geometry.
+    /// Static geometry: points.
     pub statics: Vec<StaticPoints>,
+    /// Static geometry: line strips.
+    pub static_strips: Vec<StaticStrips>,
     /// Events.
     pub events: Vec<Event>,
     /// The layout the recording should open with.
@@ -371,6 +386,7 @@ impl Trace {
                 })
                 .collect(),
             statics: self.statics.clone(),
+            static_strips: self.static_strips.clone(),
             events: self
                 .events
                 .iter()

@@ -162,6 +162,8 @@ pub struct Report {
     pub printed: Vec<Mismatch>,
     /// Relative error above which a printed entry counts as disagreeing.
     pub printed_tolerance: f64,
+    /// Further figures a robot reports with its validation (name, value with its unit).
+    pub notes: Vec<(String, String)>,
 }
 
 /// Printed entries disagreeing with the engine by more than this are reported as mismatches.
@@ -488,5 +490,6 @@ pub fn validate(exp: &Experiment, convergence: bool) -> Result<Report> {
             })
             .collect(),
         printed_tolerance: PRINTED_TOLERANCE,
+        notes: Vec::new(),
     })
 }

@@ -58,6 +58,7 @@ impl Report {
                 "coriolis_max_rel_error": self.coriolis_max_rel_error,
                 "printed_equation_mismatches": self.mismatches().into_iter().map(entry).collect::<Vec<_>>(),
                 "printed_equation_checks": self.printed.iter().map(entry).collect::<Vec<_>>(),
+                "notes": Value::Object(self.notes.iter().map(|(k, v)| (k.clone(), json!(v))).collect()),
             }
         })
     }
@@ -124,6 +125,9 @@ impl Report {
             "engine vs derived model at sampled states (max relative error): M {:.2e}, g {:.2e}, Coriolis {:.2e}\n",
             self.mass_matrix_max_rel_error, self.gravity_max_rel_error, self.coriolis_max_rel_error
         ));
+        for (k, v) in &self.notes {
+            s.push_str(&format!("{k}: {v}\n"));
+        }
         s.push_str("printed equations vs engine (max relative error):\n");
         for m in &self.printed {
             let verdict = if m.max_rel_error > self.printed_tolerance {

@@ -1,0 +1,285 @@
+//! ROMRES's scenario file format.
+
+use crate::scenario::{Meta, PhysicsSection};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+
+/// The whole file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RomresFile {
+    /// `[scenario]`.
+    pub scenario: Meta,
+    /// `[physics]`.
+    #[serde(default)]
+    pub physics: PhysicsSection,
+    /// `[record]`.
+    #[serde(default)]
+    pub record: RecordSection,
+    /// `[model]`.
+    pub model: ModelSection,
+    /// `[cables]`.
+    pub cables: CableSection,
+    /// `[exercise]`.
+    pub exercise: ExerciseSection,
+    /// `[controller]`.
+    pub controller: ControllerSection,
+    /// `[elevators]`.
+    #[serde(default)]
+    pub elevators: ElevatorSection,
+    /// `[sensors]`.
+    #[serde(default)]
+    pub sensors: SensorSection,
+    /// `[patient]`: the scripted dummy arm.
+    #[serde(default)]
+    pub patient: PatientSection,
+    /// `[initial]`: `limb_deg`; the elevators and pulleys start where the geometry puts them.
+    pub initial: InitialSection,
+    /// `[metrics]`.
+    #[serde(default)]
+    pub metrics: MetricsSection,
+    /// `[reference]`: published figures by metric key.
+    #[serde(default)]
+    pub reference: BTreeMap<String, f64>,
+}
+
+/// `[record]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RecordSection {
+    /// Write the `.rrd` by default (default true).
+    pub enabled: bool,
+    /// Time between recorded samples, s (default 0.02: the runs last minutes).
+    pub sample_period_s: f64,
+}
+
+impl Default for RecordSection {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            sample_period_s: 0.02,
+        }
+    }
+}
+
+/// `[model]`: the URDF and the geometry it does not hold.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// URDF, relative to the scenario.
+    pub urdf: String,
+    /// Effective winding radius of each pulley, m (identified from Table B.1).
+    pub pulley_radius_m: [f64; 2],
+}
+
+/// `[cables]`: elastic, tension-only.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CableSection {
+    /// Axial stiffness EA, N (the stiffness is EA / the cable's free length).
+    pub axial_stiffness_n: f64,
+    /// Axial damping, N·s/m.
+    pub damping_ns_per_m: f64,
+    /// Tension both cables start with, N.
+    pub initial_tension_n: f64,
+}
+
+/// `[exercise]`: what the therapist sets.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ExerciseSection {
+    /// θ_min, deg.
+    pub theta_min_deg: f64,
+    /// θ_max, deg.
+    pub theta_max_deg: f64,
+    /// W, the limb's speed, deg/s.
+    pub speed_deg_per_s: f64,
+    /// Time between impulsive reversals, s (0: none).
+    #[serde(default)]
+    pub impulse_period_s: f64,
+    /// Length of a reversal, s (default 0.25: "a quarter of a second").
+    #[serde(default = "quarter")]
+    pub impulse_duration_s: f64,
+    /// Speed of a reversal, deg/s (default: W).
+    #[serde(default)]
+    pub impulse_speed_deg_per_s: Option<f64>,
+    /// Speed in the spasticity state, deg/s (default: W).
+    #[serde(default)]
+    pub spasticity_speed_deg_per_s: Option<f64>,
+}
+
+fn quarter() -> f64 {
+    0.25
+}
+
+/// `[controller]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// Control period, s.
+    pub period_s: f64,
+    /// F_aa > 0, N.
+    pub f_aa_n: f64,
+    /// F_sa < 0, N.
+    pub f_sa_n: f64,
+    /// Release of a force state, as a fraction of its threshold (default 0.5).
+    #[serde(default = "half")]
+    pub release_fraction: f64,
+    /// M_d, kg·m².
+    pub md_kgm2: f64,
+    /// The pulley inertia of the controller's model, I, kg·m² (Table II: 1.5e-5).
+    pub pulley_inertia_kgm2: f64,
+    /// K_d,high, N·m/rad.
+    pub k_high_nm_per_rad: f64,
+    /// D_d,high, N·m·s/rad.
+    pub d_high_nms_per_rad: f64,
+    /// K_d,low, N·m/rad.
+    pub k_low_nm_per_rad: f64,
+    /// D_d,low, N·m·s/rad.
+    pub d_low_nms_per_rad: f64,
+    /// The disturbance observer on (default true).
+    #[serde(default = "yes")]
+    pub disturbance_observer: bool,
+    /// Its low-pass cut-off, Hz.
+    pub observer_cutoff_hz: f64,
+    /// Tension reference on load cell 2, N (4000 gf = 39.2 N).
+    pub tension_ref_n: f64,
+    /// Tension PD: proportional gain, (rad/s)/N.
+    pub tension_kp: f64,
+    /// Tension PD: derivative gain, (rad/s)/(N/s).
+    #[serde(default)]
+    pub tension_kd: f64,
+    /// Largest motor torque, N·m.
+    pub max_torque_nm: f64,
+    /// Relaxed calibration of the force calculator, s from the start.
+    pub calibration_s: f64,
+    /// Lookup-table bin, deg (default 1).
+    #[serde(default = "one")]
+    pub table_bin_deg: f64,
+    /// Low-pass time constant of F_p, s.
+    pub force_filter_s: f64,
+    /// Low-pass time constant of the load cells in the pulleys' feed-forward, s (default
+    /// 0.005).
+    #[serde(default = "five_ms")]
+    pub load_cell_filter_s: f64,
+}
+
+fn five_ms() -> f64 {
+    0.005
+}
+
+fn half() -> f64 {
+    0.5
+}
+fn yes() -> bool {
+    true
+}
+fn one() -> f64 {
+    1.0
+}
+
+/// `[elevators]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ElevatorSection {
+    /// Eq. (24)'s C_p, 1/s.
+    pub cp_per_s: f64,
+    /// Eq. (24)'s C_d.
+    pub cd: f64,
+    /// Largest velocity reference, m/s.
+    pub rate_max_mps: f64,
+    /// Low-pass on the angle their references use, s.
+    pub angle_filter_s: f64,
+    /// The velocity servo's time constant, s (an ideal drive: small). The mass it carries
+    /// (the carriage with its pulley) is the URDF's.
+    pub servo_time_constant_s: f64,
+}
+
+impl Default for ElevatorSection {
+    fn default() -> Self {
+        Self {
+            cp_per_s: 2.0,
+            cd: 0.0,
+            rate_max_mps: 0.1,
+            angle_filter_s: 0.2,
+            servo_time_constant_s: 0.005,
+        }
+    }
+}
+
+/// `[sensors]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// Load-cell noise, N (standard deviation).
+    pub load_cell_noise_n: f64,
+    /// Angle measurement unit noise, deg.
+    pub inclinometer_noise_deg: f64,
+    /// Its delay, s.
+    pub inclinometer_delay_s: f64,
+    /// Pulley encoder counts per turn (20-bit: 1048576).
+    pub encoder_counts_per_turn: f64,
+    /// Elevator encoder resolution, m.
+    pub elevator_resolution_m: f64,
+}
+
+impl Default for SensorSection {
+    fn default() -> Self {
+        Self {
+            load_cell_noise_n: 0.0,
+            inclinometer_noise_deg: 0.0,
+            inclinometer_delay_s: 0.0,
+            encoder_counts_per_turn: 1_048_576.0,
+            elevator_resolution_m: 1e-5,
+        }
+    }
+}
+
+/// `[patient]`: the motorised dummy arm's script.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PatientSection {
+    /// Pushes, in time order.
+    pub push: Vec<Push>,
+}
+
+/// One push of the dummy.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Push {
+    /// Start, s.
+    pub start_s: f64,
+    /// Length, s.
+    pub duration_s: f64,
+    /// Force at the splint, N, perpendicular to the limb: positive towards flexion, or, with
+    /// `along_motion`, positive along the limb's motion at the push's start (negative: against
+    /// it).
+    pub force_n: f64,
+    /// Sign the force by the limb's motion at the start (the dummy reads its own encoder).
+    #[serde(default)]
+    pub along_motion: bool,
+}
+
+/// `[initial]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSection {
+    /// θ(0), deg.
+    pub limb_deg: f64,
+}
+
+/// `[metrics]`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MetricsSection {
+    /// The applied force below which the dummy counts as applying none, N.
+    pub no_force_below_n: f64,
+}
+
+impl Default for MetricsSection {
+    fn default() -> Self {
+        Self {
+            no_force_below_n: 0.1,
+        }
+    }
+}

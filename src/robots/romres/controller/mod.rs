@@ -1,0 +1,324 @@
+//! ROMRES's controller, section 4 and Fig. 6, behind its port: it reads the pulley and elevator
+//! encoders, the two load cells and the angle measurement unit ([`Sensors`]) and returns the
+//! pulley motor torques and the elevator velocity references ([`Command`]). Its model of the
+//! robot is the paper's point-pulley geometry ([`Geometry`]) and the pulley inertia I of
+//! Table II.
+//!
+//! Each control step:
+//! 1. the limb force calculator ([`calculator`], Eq. 23) estimates the patient's force F_p once
+//!    its relaxed calibration is done;
+//! 2. the state machine ([`machine`], section 2.3) gives the limb's velocity reference and the
+//!    impedance; on every transition the pulley references restart from where the pulleys are
+//!    (ψ_IC of Eqs. 18 and 20), so that leaving a state never pulls the limb back;
+//! 3. the pulley references, Eqs. (17)–(21): the state machine's rate mapped through the
+//!    Jacobian (3), the elevator compensation (21) from the elevators' measured rates, and on
+//!    pulley 2 the cable-tension PD (section 4.2) on load cell 2, saturated at ±0.8 of the
+//!    exercise's pulley speed;
+//! 4. the pulley impedance controller (Eq. 16): τ = w T_LC r + (I/M_d)(F_p r − D_d ė − K_d e)
+//!    + d̂, e = ψ − ψ_ref. The printed (16) follows from (9) and (10) if the load on the pulley
+//!    is the patient's force alone; the cable also carries the pre-tension and the limb's
+//!    weight, which its load cell measures: that is the feed-forward term (w = +1 on pulley 1,
+//!    whose cable pulls it to pay out against winding, −1 on pulley 2). With it the pulley
+//!    obeys (10), M_d ë + D_d ė + K_d e = F_p r, up to friction;
+//! 5. the disturbance observer (Eqs. 27–29): d̂ = LPF(τ − w T_LC r − I ψ̈), the torque the
+//!    ideal pulley I ψ̈ = τ does not explain (friction and whatever else), cancelled; off, d̂ = 0;
+//! 6. the elevator PD (Eq. 24) on references that keep each cable perpendicular to the limb
+//!    (the corrected (25)–(26), see [`Geometry`]) at the low-passed measured angle, clamped to
+//!    each elevator's travel.
+
+pub mod calculator;
+pub mod machine;
+
+use super::geometry::{Geometry, WIND};
+use calculator::ForceCalculator;
+use machine::{Impedance, Machine, MachineSettings, State};
+
+/// What the controller reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensors {
+    /// Time, s.
+    pub t_s: f64,
+    /// Pulley encoders ψ₁, ψ₂ (ψ₁ winds cable 1 in, ψ₂ pays cable 2 out), rad.
+    pub pulley_rad: [f64; 2],
+    /// Elevator encoders H₁, H₂, m.
+    pub elevator_m: [f64; 2],
+    /// Load cells on the splint, cable 1 and 2, N.
+    pub load_cell_n: [f64; 2],
+    /// The angle measurement unit (inclinometer) on the limb, rad.
+    pub inclinometer_rad: f64,
+}
+
+/// What it decides, and what it computed on the way (for the record).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Command {
+    /// Pulley motor torques, N·m.
+    pub pulley_torque_nm: [f64; 2],
+    /// Elevator velocity references, m/s.
+    pub elevator_rate_mps: [f64; 2],
+    /// The state machine's state.
+    pub state: State,
+    /// The transition taken at this step.
+    pub transition: Option<(State, State)>,
+    /// Whether an impulsive reversal is under way.
+    pub impulse: bool,
+    /// Pulley position references, rad.
+    pub pulley_ref_rad: [f64; 2],
+    /// Elevator height references (clamped to the travel), m.
+    pub elevator_ref_m: [f64; 2],
+    /// Whether each elevator's reference is at the end of its travel.
+    pub elevator_saturated: [bool; 2],
+    /// F_p, N (`None` while calibrating).
+    pub force_estimate_n: Option<f64>,
+    /// The disturbance observer's estimate, N·m.
+    pub disturbance_nm: [f64; 2],
+    /// The cable-tension controller's pulley-2 rate, rad/s.
+    pub tension_rate_radps: f64,
+}
+
+/// The controller's settings (SI).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerSettings {
+    /// Control period, s.
+    pub period_s: f64,
+    /// The controller's model of the geometry.
+    pub geometry: Geometry,
+    /// The state machine's settings.
+    pub machine: MachineSettings,
+    /// M_d, kg·m².
+    pub md: f64,
+    /// The pulley inertia of its model, I, kg·m².
+    pub inertia_kgm2: f64,
+    /// K_d,high, D_d,high (N·m/rad, N·m·s/rad).
+    pub high: [f64; 2],
+    /// K_d,low, D_d,low.
+    pub low: [f64; 2],
+    /// Disturbance observer on.
+    pub observer: bool,
+    /// Its low-pass cut-off, Hz.
+    pub observer_cutoff_hz: f64,
+    /// Tension reference on load cell 2, N.
+    pub tension_ref_n: f64,
+    /// Tension PD gains: (rad/s)/N and (rad/s)/(N/s).
+    pub tension_pd: [f64; 2],
+    /// Elevator PD (Eq. 24) gains C_p (1/s) and C_d (dimensionless).
+    pub elevator_pd: [f64; 2],
+    /// Elevator travel [[lo, hi]; 2], m.
+    pub travel_m: [[f64; 2]; 2],
+    /// Largest elevator velocity reference, m/s.
+    pub elevator_rate_max_mps: f64,
+    /// Time constant of the low-pass on the angle the elevator references use, s.
+    pub elevator_angle_filter_s: f64,
+    /// Largest motor torque, N·m.
+    pub max_torque_nm: f64,
+    /// The force calculator: calibration until (s), table range and bin (rad), filter (s).
+    pub calibration_until_s: f64,
+    /// Lookup-table bin, rad.
+    pub table_bin_rad: f64,
+    /// Low-pass time constant of F_p, s.
+    pub force_filter_s: f64,
+    /// Low-pass time constant of the load cells in the pulleys' feed-forward, s.
+    pub load_cell_filter_s: f64,
+}
+
+/// The controller's memory.
+pub struct Controller {
+    s: ControllerSettings,
+    machine: Machine,
+    calculator: ForceCalculator,
+    psi_ref: [f64; 2],
+    previous: Option<Previous>,
+    disturbance: [f64; 2],
+    angle_filtered: Option<f64>,
+    load_filtered: Option<[f64; 2]>,
+}
+
+/// What the last step left for this one.
+#[derive(Clone, Copy)]
+struct Previous {
+    psi: [f64; 2],
+    psi_rate: [f64; 2],
+    elevator: [f64; 2],
+    torque_nm: [f64; 2],
+    feed_forward_nm: [f64; 2],
+    tension_error_n: f64,
+    elevator_error_m: [f64; 2],
+}
+
+impl Controller {
+    /// A controller starting from the pulley angles `psi0` at limb angle `theta0`.
+    pub fn new(s: ControllerSettings, psi0: [f64; 2], theta0: f64) -> Self {
+        let margin = 10f64.to_radians();
+        Self {
+            machine: Machine::new(s.machine, theta0),
+            calculator: ForceCalculator::new(
+                s.machine.theta_min - margin,
+                s.machine.theta_max + margin,
+                s.table_bin_rad,
+                s.calibration_until_s,
+                s.force_filter_s,
+            ),
+            s,
+            psi_ref: psi0,
+            previous: None,
+            disturbance: [0.0; 2],
+            angle_filtered: None,
+            load_filtered: None,
+        }
+    }
+
+    /// The force calculator (its table, for checks).
+    pub fn calculator(&self) -> &ForceCalculator {
+        &self.calculator
+    }
+
+    /// The cable-tension PD (section 4.2): pulley 2's extra rate, paying out when the
+    /// tension is above its reference, saturated at ±`limit_radps`.
+    pub fn tension_rate(pd: [f64; 2], error_n: f64, error_rate: f64, limit_radps: f64) -> f64 {
+        (pd[0] * error_n + pd[1] * error_rate).clamp(-limit_radps, limit_radps)
+    }
+}
+
+impl crate::cosim::Controller for Controller {
+    type Sensors = Sensors;
+    type Command = Command;
+
+    fn update(&mut self, sn: &Sensors) -> Command {
+        let s = self.s;
+        let g = &s.geometry;
+        let dt = s.period_s;
+        let theta = sn.inclinometer_rad;
+        let h = sn.elevator_m;
+        let prev = self.previous;
+        let psi_rate = prev.map_or([0.0; 2], |p| {
+            [
+                (sn.pulley_rad[0] - p.psi[0]) / dt,
+                (sn.pulley_rad[1] - p.psi[1]) / dt,
+            ]
+        });
+        let h_rate = prev.map_or([0.0; 2], |p| {
+            [(h[0] - p.elevator[0]) / dt, (h[1] - p.elevator[1]) / dt]
+        });
+        // 1. The patient's force.
+        let alpha = [
+            g.angle_to_normal(0, theta, h[0]),
+            g.angle_to_normal(1, theta, h[1]),
+        ];
+        let force = self
+            .calculator
+            .step(sn.t_s, dt, theta, sn.load_cell_n, alpha);
+        // 2. The state machine.
+        let out = self.machine.step(dt, theta, force);
+        if out.transition.is_some() {
+            self.psi_ref = sn.pulley_rad;
+        }
+        // 3. References, Eqs. (17)-(21).
+        let tension_error = sn.load_cell_n[1] - s.tension_ref_n;
+        let tension_error_rate = prev.map_or(0.0, |p| (tension_error - p.tension_error_n) / dt);
+        let exercise_rate = g.pulley_rate(1, theta, h[1], s.machine.speed_radps).abs();
+        let tension_rate = Self::tension_rate(
+            s.tension_pd,
+            tension_error,
+            tension_error_rate,
+            0.8 * exercise_rate,
+        );
+        let mut ref_rate = [0.0; 2];
+        for (i, r) in ref_rate.iter_mut().enumerate() {
+            *r = g.pulley_rate(i, theta, h[i], out.limb_rate)
+                + g.compensation_rate(i, theta, h[i], h_rate[i]);
+        }
+        ref_rate[1] += tension_rate;
+        for i in 0..2 {
+            self.psi_ref[i] += ref_rate[i] * dt;
+        }
+        // 4.-5. Impedance control with the load-cell feed-forward (low-passed: cancelling a
+        // stiff cable's pull with a sample's delay at full bandwidth sets the pulley ringing at
+        // half the control rate) and the observer.
+        let a = dt / (dt + s.load_cell_filter_s);
+        let load: [f64; 2] = match self.load_filtered {
+            Some(l) => std::array::from_fn(|i| l[i] + a * (sn.load_cell_n[i] - l[i])),
+            None => sn.load_cell_n,
+        };
+        self.load_filtered = Some(load);
+        let [k, d] = match out.impedance {
+            Impedance::High => s.high,
+            Impedance::Low => s.low,
+        };
+        let f_p = force.unwrap_or(0.0);
+        let mut torque = [0.0; 2];
+        let mut feed_forward = [0.0; 2];
+        for i in 0..2 {
+            let r = g.pulley_radius_m[i];
+            let e = sn.pulley_rad[i] - self.psi_ref[i];
+            let e_rate = psi_rate[i] - ref_rate[i];
+            feed_forward[i] = WIND[i] * load[i] * r;
+            let impedance = s.inertia_kgm2 / s.md * (f_p * r - d * e_rate - k * e);
+            if let (true, Some(p)) = (s.observer, prev) {
+                let accel = (psi_rate[i] - p.psi_rate[i]) / dt;
+                let raw = p.torque_nm[i] - p.feed_forward_nm[i] - s.inertia_kgm2 * accel;
+                let tau = 1.0 / (2.0 * std::f64::consts::PI * s.observer_cutoff_hz);
+                let a = dt / (dt + tau);
+                self.disturbance[i] += a * (raw - self.disturbance[i]);
+            }
+            torque[i] = (feed_forward[i] + impedance + self.disturbance[i])
+                .clamp(-s.max_torque_nm, s.max_torque_nm);
+        }
+        // 6. Elevators, Eq. (24), on perpendicular references from the filtered angle.
+        let angle = match self.angle_filtered {
+            Some(a) => a + dt / (dt + s.elevator_angle_filter_s) * (theta - a),
+            None => theta,
+        };
+        self.angle_filtered = Some(angle);
+        let mut elevator_ref = [0.0; 2];
+        let mut saturated = [false; 2];
+        let mut elevator_rate = [0.0; 2];
+        let mut elevator_error = [0.0; 2];
+        for i in 0..2 {
+            let [lo, hi] = s.travel_m[i];
+            let want = g.perpendicular_height(i, angle);
+            elevator_ref[i] = want.clamp(lo, hi);
+            saturated[i] = want < lo || want > hi;
+            elevator_error[i] = elevator_ref[i] - h[i];
+            let e_rate = prev.map_or(0.0, |p| (elevator_error[i] - p.elevator_error_m[i]) / dt);
+            elevator_rate[i] = (s.elevator_pd[0] * elevator_error[i] + s.elevator_pd[1] * e_rate)
+                .clamp(-s.elevator_rate_max_mps, s.elevator_rate_max_mps);
+        }
+        self.previous = Some(Previous {
+            psi: sn.pulley_rad,
+            psi_rate,
+            elevator: h,
+            torque_nm: torque,
+            feed_forward_nm: feed_forward,
+            tension_error_n: tension_error,
+            elevator_error_m: elevator_error,
+        });
+        Command {
+            pulley_torque_nm: torque,
+            elevator_rate_mps: elevator_rate,
+            state: out.state,
+            transition: out.transition,
+            impulse: out.impulse,
+            pulley_ref_rad: self.psi_ref,
+            elevator_ref_m: elevator_ref,
+            elevator_saturated: saturated,
+            force_estimate_n: force,
+            disturbance_nm: self.disturbance,
+            tension_rate_radps: tension_rate,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_tension_pd_pays_out_above_its_reference_and_saturates() {
+        let pd = [0.02, 0.0];
+        assert!(Controller::tension_rate(pd, 5.0, 0.0, 1.0) > 0.0);
+        assert!(Controller::tension_rate(pd, -5.0, 0.0, 1.0) < 0.0);
+        // At ±0.8 of the exercise's pulley speed, whatever the error.
+        assert_eq!(Controller::tension_rate(pd, 1e6, 0.0, 0.4), 0.4);
+        assert_eq!(Controller::tension_rate(pd, -1e6, 0.0, 0.4), -0.4);
+        assert_eq!(Controller::tension_rate([0.0, 0.01], 0.0, 1e6, 0.4), 0.4);
+    }
+}

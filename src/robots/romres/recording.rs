@@ -1,0 +1,256 @@
+//! What a ROMRES recording shows: the limb on the bed, the elevators moving on their rails, the
+//! pulleys and the two cables coloured by tension; and over time the limb angle against its
+//! range, the pulleys and the elevators against their references, the load cells, the
+//! patient's force estimated against the force applied, the motor torques and the observer's
+//! estimate, the state machine's state (each transition is also a text event) and the cables'
+//! strain.
+
+use super::controller::Command;
+use super::Setup;
+use crate::physics::force::CableState;
+use crate::trace::style::{self, rgb};
+use crate::trace::{GeometryKind, Layout, SeriesId, StaticStrips, Trace, TrackId};
+
+/// Pulleys are drawn at this many times their radius, to be seen beside 2.5 m of rig.
+pub(super) const PULLEY_DRAW_SCALE: f32 = 4.0;
+
+/// One recorded instant.
+pub(super) struct Sample<'a> {
+    pub t: f64,
+    pub step: i64,
+    pub theta: f64,
+    pub theta_measured: f64,
+    pub psi: [f64; 2],
+    pub elevator: [f64; 2],
+    pub load_cell_n: [f64; 2],
+    pub applied_force_n: f64,
+    pub cmd: &'a Command,
+    pub cables: [CableState; 2],
+    pub pulley_centre: [[f64; 2]; 2],
+    pub splint: [f64; 2],
+    pub strain: [f64; 2],
+}
+
+/// The series and tracks, declared.
+pub(super) struct Recorder {
+    limb: [SeriesId; 4],
+    pulley: [SeriesId; 4],
+    elevator: [SeriesId; 4],
+    load: [SeriesId; 3],
+    force: [SeriesId; 4],
+    torque: [SeriesId; 4],
+    state: SeriesId,
+    strain: [SeriesId; 2],
+    limb_track: TrackId,
+    joints: TrackId,
+    pulleys: TrackId,
+    cables: TrackId,
+    f_max: f64,
+}
+
+impl Recorder {
+    pub(super) fn declare(setup: &Setup) -> (Self, Trace) {
+        let mut t = Trace::default();
+        let (b, o, g, r) = (style::BLUE, style::ORANGE, style::GREEN, style::RED);
+        let limb = [
+            t.add_plot_series("limb_deg", "deg", "limb", "actual", b),
+            t.add_plot_series("limb_deg", "deg", "limb", "measured", style::light(0)),
+            t.add_plot_series("limb_deg", "deg", "theta_min", "", style::GREY),
+            t.add_plot_series("limb_deg", "deg", "theta_max", "", style::DARK_GREY),
+        ];
+        let pulley = [
+            t.add_plot_series("pulley_rad", "rad", "pulley1", "actual", b),
+            t.add_plot_series("pulley_rad", "rad", "pulley1", "reference", style::light(0)),
+            t.add_plot_series("pulley_rad", "rad", "pulley2", "actual", o),
+            t.add_plot_series("pulley_rad", "rad", "pulley2", "reference", style::light(1)),
+        ];
+        let elevator = [
+            t.add_plot_series("elevator_mm", "mm", "elevator1", "actual", b),
+            t.add_plot_series(
+                "elevator_mm",
+                "mm",
+                "elevator1",
+                "reference",
+                style::light(0),
+            ),
+            t.add_plot_series("elevator_mm", "mm", "elevator2", "actual", o),
+            t.add_plot_series(
+                "elevator_mm",
+                "mm",
+                "elevator2",
+                "reference",
+                style::light(1),
+            ),
+        ];
+        let load = [
+            t.add_plot_series("load_cell_n", "n", "load_cell1", "", b),
+            t.add_plot_series("load_cell_n", "n", "load_cell2", "", o),
+            t.add_plot_series("load_cell_n", "n", "tension", "reference", style::GREY),
+        ];
+        let force = [
+            t.add_plot_series("force_n", "n", "patient", "estimated", b),
+            t.add_plot_series("force_n", "n", "patient", "applied", r),
+            t.add_plot_series("force_n", "n", "F_aa", "", g),
+            t.add_plot_series("force_n", "n", "F_sa", "", style::PURPLE),
+        ];
+        let torque = [
+            t.add_plot_series("torque_nm", "nm", "motor1", "", b),
+            t.add_plot_series("torque_nm", "nm", "motor2", "", o),
+            t.add_plot_series("torque_nm", "nm", "observer1", "", style::light(0)),
+            t.add_plot_series("torque_nm", "nm", "observer2", "", style::light(1)),
+        ];
+        let state = t.add_plot_series("state", "number", "state", "", style::PURPLE);
+        let strain = [
+            t.add_plot_series("strain_pct", "pct", "cable1", "strain", b),
+            t.add_plot_series("strain_pct", "pct", "cable2", "strain", o),
+        ];
+        let limb_track = t.add_track(
+            "romres/body/limb",
+            GeometryKind::Strip { strips: 1 },
+            2,
+            &[rgb(60, 60, 200)],
+            &[0.03],
+        );
+        let joints = t.add_track(
+            "romres/body/joints",
+            GeometryKind::Points,
+            2,
+            &[style::INK, rgb(230, 200, 40)],
+            &[0.025, 0.02],
+        );
+        let radii: Vec<f32> = setup
+            .geometry
+            .pulley_radius_m
+            .iter()
+            .map(|&r| PULLEY_DRAW_SCALE * r as f32)
+            .collect();
+        let pulleys = t.add_track(
+            "romres/body/pulleys",
+            GeometryKind::Points,
+            2,
+            &[rgb(90, 90, 90)],
+            &radii,
+        );
+        let cables = t.add_track(
+            "romres/cables",
+            GeometryKind::Strip { strips: 2 },
+            4,
+            &[style::GREY],
+            &[0.005],
+        );
+        // The bed under the limb, and the elevators' rails over their travel.
+        let g = &setup.geometry;
+        let rail = |i: usize| {
+            let [lo, hi] = setup.travel_m[i];
+            vec![g.pulley(i, lo), g.pulley(i, hi)]
+        };
+        t.static_strips.push(StaticStrips {
+            path: "romres/bed".into(),
+            strips: vec![vec![
+                [g.pulley(0, 0.0)[0] + 0.3, -0.08],
+                [g.z_m - 0.3, -0.08],
+            ]],
+            color: rgb(140, 110, 80),
+            radius_m: 0.04,
+        });
+        t.static_strips.push(StaticStrips {
+            path: "romres/rails".into(),
+            strips: vec![rail(0), rail(1)],
+            color: rgb(120, 120, 120),
+            radius_m: 0.012,
+        });
+        t.layout = Some(layout());
+        let f_max = 2.0 * setup.file.controller.tension_ref_n;
+        (
+            Self {
+                limb,
+                pulley,
+                elevator,
+                load,
+                force,
+                torque,
+                state,
+                strain,
+                limb_track,
+                joints,
+                pulleys,
+                cables,
+                f_max,
+            },
+            t,
+        )
+    }
+
+    pub(super) fn sample(&self, t: &mut Trace, setup: &Setup, s: Sample) {
+        let c = s.cmd;
+        t.begin_sample(s.t, s.step);
+        let ex = &setup.file.exercise;
+        for (id, v) in self.limb.iter().zip([
+            s.theta.to_degrees(),
+            s.theta_measured.to_degrees(),
+            ex.theta_min_deg,
+            ex.theta_max_deg,
+        ]) {
+            t.push(*id, v);
+        }
+        for i in 0..2 {
+            t.push(self.pulley[2 * i], s.psi[i]);
+            t.push(self.pulley[2 * i + 1], c.pulley_ref_rad[i]);
+            t.push(self.elevator[2 * i], 1000.0 * s.elevator[i]);
+            t.push(self.elevator[2 * i + 1], 1000.0 * c.elevator_ref_m[i]);
+            t.push(self.load[i], s.load_cell_n[i]);
+            t.push(self.torque[i], c.pulley_torque_nm[i]);
+            t.push(self.torque[2 + i], c.disturbance_nm[i]);
+            t.push(self.strain[i], 100.0 * s.strain[i]);
+        }
+        t.push(self.load[2], setup.file.controller.tension_ref_n);
+        let d = c.state.direction.sign();
+        let ctl = &setup.file.controller;
+        for (id, v) in self.force.iter().zip([
+            c.force_estimate_n.unwrap_or(f64::NAN),
+            s.applied_force_n,
+            d * ctl.f_aa_n,
+            d * ctl.f_sa_n,
+        ]) {
+            t.push(*id, v);
+        }
+        t.push(self.state, f64::from(c.state.number()));
+        t.push_points(self.limb_track, &[[0.0, 0.0], s.splint]);
+        t.push_points(self.joints, &[[0.0, 0.0], s.splint]);
+        t.push_points(self.pulleys, &s.pulley_centre);
+        for cable in &s.cables {
+            t.push_points(self.cables, &[cable.from_point, cable.to_point]);
+            let (color, radius) = style::tension(cable.tension_n, 0.0, self.f_max);
+            t.push_style(self.cables, color, radius);
+        }
+    }
+}
+
+fn layout() -> Layout {
+    Layout::Horizontal(
+        vec![
+            Layout::Vertical(vec![
+                Layout::spatial("Limb, elevators and cables (pulleys at 4x)", "/romres", &[]),
+                Layout::text_log("State transitions", "/events"),
+            ]),
+            Layout::Vertical(vec![
+                Layout::time_series("Limb angle and range (deg)", "/plots/limb_deg"),
+                Layout::time_series("Pulley angles and references (rad)", "/plots/pulley_rad"),
+                Layout::time_series("Elevator heights and references (mm)", "/plots/elevator_mm"),
+            ]),
+            Layout::Vertical(vec![
+                Layout::time_series(
+                    "Patient force: estimated, applied, thresholds (N)",
+                    "/plots/force_n",
+                ),
+                Layout::time_series("Load cells (N)", "/plots/load_cell_n"),
+                Layout::time_series("State (1-5 flexion, 6-10 extension)", "/plots/state"),
+                Layout::Tabs(vec![
+                    Layout::time_series("Motor torques and observer (N·m)", "/plots/torque_nm"),
+                    Layout::time_series("Cable strain (%)", "/plots/strain_pct"),
+                ]),
+            ]),
+        ],
+        vec![0.36, 0.34, 0.30],
+    )
+}

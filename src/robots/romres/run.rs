@@ -1,0 +1,524 @@
+//! ROMRES on the shared co-simulation loop: its plant (the cables, the pulleys' motors and
+//! friction, the elevator drives, the dummy arm, the sensors) and a run.
+//!
+//! # The plant
+//! - Each cable is elastic and tension-only ([`ElasticCable`], wound on its pulley): its
+//!   stiffness is EA over its free length, its free length is what the pulley has paid out
+//!   (the start's, plus rᵢ times the pulley's turn in its paying-out direction), and its
+//!   tension acts on the splint and, at the tangent point, on the pulley (a torque tension ×
+//!   radius, and the rest on the carriage through the pulley's axle).
+//! - The pulley motors are torque sources; each pulley has Coulomb and viscous friction (the
+//!   URDF's `<dynamics>`, applied by the engine), which the controller does not know.
+//! - The elevator drives are ideal velocity servos, as the paper treats them: each carries its
+//!   carriage and pulley, the weight and the cable's pull included, to the commanded rate
+//!   within a time constant of a few milliseconds.
+//! - The dummy arm pushes at the splint, perpendicular to the limb, on its script.
+//! - Sensors: the pulley encoders (20-bit), the elevator encoders, the load cells (the cables'
+//!   tensions in the physics, with noise) and the angle measurement unit (the limb's angle in
+//!   the physics, delayed, with noise).
+
+use super::controller::machine::Mode;
+use super::controller::{Command, Controller, Sensors};
+use super::metrics::{Accumulator, AppliedPush};
+use super::recording::{Recorder, Sample};
+use super::Setup;
+use crate::cosim::noise::{Delay, Gaussian};
+use crate::cosim::{self, ControlInstant, Flow, JointState, Plant};
+use crate::error::Result;
+use crate::model::JointKind;
+use crate::physics::force::{CableState, ElasticCable};
+use crate::physics::World;
+use crate::robots::RunOutput;
+use crate::trace::{Trace, TraceSink};
+
+/// What the plant applied at one instant, for replay and the record.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct AppliedLoads {
+    /// Pulley motor torques, N·m.
+    pub motor_nm: [f64; 2],
+    /// Elevator drive forces, N.
+    pub drive_n: [f64; 2],
+    /// The dummy's force at the splint, N (towards flexion).
+    pub patient_n: f64,
+    /// Each cable's force on the splint (world frame, N); its pulley takes the opposite.
+    pub cable_on_splint_n: [[f64; 2]; 2],
+    /// Where each cable leaves its pulley (the tangent point), from the pulley's centre, m.
+    pub cable_lever_m: [[f64; 2]; 2],
+}
+
+/// A run's loads per physics step, for validating the analytic model open loop.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RecordedLoads {
+    /// Per physics step.
+    pub steps: Vec<AppliedLoads>,
+}
+
+/// Physics steps between checks of the energy book against the rig's energy.
+const BOOK_EVERY: u64 = 10;
+
+struct Pushing {
+    push: AppliedPush,
+    force_n: f64,
+    along_motion: bool,
+    sign: Option<f64>,
+}
+
+struct RomresPlant<'a> {
+    setup: &'a Setup,
+    cables: [ElasticCable; 2],
+    rest0: [f64; 2],
+    psi0: [f64; 2],
+    pulley_sign: [f64; 2],
+    noise: Gaussian,
+    inclinometer: Delay<f64>,
+    pushes: Vec<Pushing>,
+    patient_n: f64,
+    acc: Accumulator,
+    rec: Option<Recorder>,
+    state_mode: Mode,
+    drive_rate: [f64; 2],
+    motor_nm: [f64; 2],
+    loads: AppliedLoads,
+    log: Option<RecordedLoads>,
+    before_q: Vec<f64>,
+    before_loss: Option<[f64; 2]>,
+    /// The cables' state at the latest state of the physics.
+    tensions: [CableState; 2],
+    /// Whether `tensions` is the state after the last step.
+    fresh: bool,
+    book_steps: u64,
+}
+
+impl RomresPlant<'_> {
+    /// Each cable's free length now (what its pulley has paid out), m.
+    fn rest(&self, q: &[f64]) -> [f64; 2] {
+        let p = &self.setup.parts;
+        std::array::from_fn(|i| {
+            let r = self.setup.geometry.pulley_radius_m[i];
+            self.rest0[i] + r * self.pulley_sign[i] * (q[p.pulley[i]] - self.psi0[i])
+        })
+    }
+
+    fn set_stiffness(&mut self, rest: &[f64; 2]) {
+        let ea = self.setup.file.cables.axial_stiffness_n;
+        for (c, r) in self.cables.iter_mut().zip(rest) {
+            c.stiffness_n_per_m = ea / r.max(1e-3);
+        }
+    }
+
+    fn splint_direction(theta: f64) -> [f64; 2] {
+        [-theta.sin(), theta.cos()]
+    }
+}
+
+impl Plant for RomresPlant<'_> {
+    type Sensors = Sensors;
+    type Command = Command;
+
+    fn sense(&mut self, world: &World, state: &JointState, at: ControlInstant) -> Sensors {
+        let s = &self.setup.file.sensors;
+        let p = &self.setup.parts;
+        let counts = std::f64::consts::TAU / s.encoder_counts_per_turn;
+        let quantise = |x: f64, step: f64| (x / step).round() * step;
+        // The cables' state after the last step (`stepped` keeps it), or now at the start.
+        if !self.fresh {
+            let rest = self.rest(&state.q);
+            self.tensions = std::array::from_fn(|i| self.cables[i].state(world, rest[i]));
+        }
+        let mut load = [0.0; 2];
+        for i in 0..2 {
+            load[i] = self
+                .noise
+                .add(self.tensions[i].tension_n, s.load_cell_noise_n);
+        }
+        let theta = self.inclinometer.push(state.q[p.limb]);
+        // The dummy's pushes, signed by the motion when they start.
+        let t = at.t_s;
+        let rate = state.qd[p.limb];
+        self.patient_n = 0.0;
+        for push in &mut self.pushes {
+            if t >= push.push.start_s && t < push.push.end_s {
+                let sign = *push.sign.get_or_insert(if push.along_motion {
+                    if rate >= 0.0 {
+                        1.0
+                    } else {
+                        -1.0
+                    }
+                } else {
+                    1.0
+                });
+                self.patient_n += sign * push.force_n;
+            }
+        }
+        Sensors {
+            t_s: t,
+            pulley_rad: [
+                quantise(state.q[p.pulley[0]], counts),
+                quantise(state.q[p.pulley[1]], counts),
+            ],
+            elevator_m: [
+                quantise(state.q[p.elevator[0]], s.elevator_resolution_m),
+                quantise(state.q[p.elevator[1]], s.elevator_resolution_m),
+            ],
+            load_cell_n: load,
+            inclinometer_rad: self.noise.add(theta, s.inclinometer_noise_deg.to_radians()),
+        }
+    }
+
+    fn commanded(
+        &mut self,
+        world: &World,
+        state: &JointState,
+        at: ControlInstant,
+        sensors: &Sensors,
+        cmd: &Command,
+        trace: Option<&mut Trace>,
+    ) -> Result<Flow> {
+        let p = &self.setup.parts;
+        let g = &self.setup.geometry;
+        let theta = state.q[p.limb];
+        self.motor_nm = cmd.pulley_torque_nm;
+        self.drive_rate = cmd.elevator_rate_mps;
+        self.state_mode = cmd.state.mode;
+        let n = Self::splint_direction(theta);
+        let angle_to_normal: [f64; 2] = std::array::from_fn(|i| {
+            // The cable's direction at the splint, from the physics, against the normal.
+            // At the splint the cable pulls back towards its pulley: cable 1 along +n when
+            // perpendicular, cable 2 along −n.
+            let u = self.tensions[i].direction;
+            let along = -(u[0] * n[0] + u[1] * n[1]) * if i == 0 { 1.0 } else { -1.0 };
+            along.clamp(-1.0, 1.0).acos()
+        });
+        let h = [state.q[p.elevator[0]], state.q[p.elevator[1]]];
+        let psi = [state.q[p.pulley[0]], state.q[p.pulley[1]]];
+        let lead = g.jacobian(0, theta, h[0])[0].abs();
+        self.acc.control_step(
+            at.t_s,
+            cmd,
+            theta,
+            psi,
+            h,
+            self.patient_n,
+            angle_to_normal,
+            lead,
+        );
+        if let (Some(rec), Some(trace)) = (self.rec.as_ref(), trace) {
+            if let Some((from, to)) = cmd.transition {
+                trace.event(
+                    at.t_s,
+                    at.step as i64,
+                    format!(
+                        "t = {:.2} s: {} -> {} (state {} -> {}), F_p = {}",
+                        at.t_s,
+                        from.name(),
+                        to.name(),
+                        from.number(),
+                        to.number(),
+                        cmd.force_estimate_n
+                            .map_or("calibrating".into(), |f| format!("{f:.2} N"))
+                    ),
+                );
+            }
+            if at.k % self.setup.control_steps_per_sample == 0 {
+                let centre = |i: usize| world.frame_position(p.pulley_centre[i]);
+                rec.sample(
+                    trace,
+                    self.setup,
+                    Sample {
+                        t: at.t_s,
+                        step: at.step as i64,
+                        theta,
+                        theta_measured: sensors.inclinometer_rad,
+                        psi,
+                        elevator: h,
+                        load_cell_n: sensors.load_cell_n,
+                        applied_force_n: self.patient_n,
+                        cmd,
+                        cables: self.tensions,
+                        pulley_centre: [centre(0), centre(1)],
+                        splint: world.frame_position(p.splint),
+                        strain: [self.tensions[0].strain(), self.tensions[1].strain()],
+                    },
+                );
+            }
+        }
+        Ok(Flow::Continue)
+    }
+
+    fn actuate(
+        &mut self,
+        world: &mut World,
+        state: &JointState,
+        _cmd: &Command,
+        _step: u64,
+        _t_s: f64,
+    ) {
+        let setup = self.setup;
+        let p = &setup.parts;
+        let rest = self.rest(&state.q);
+        self.set_stiffness(&rest);
+        let mut applied = [CableState::default(); 2];
+        for i in 0..2 {
+            applied[i] = self.cables[i].apply(world, rest[i]);
+        }
+        let g = -setup.file.physics.gravity_mps2;
+        let tau_s = setup.file.elevators.servo_time_constant_s;
+        for i in 0..2 {
+            // The pulleys' friction is the URDF's, which the engine applies.
+            world.apply_joint_effort(p.pulley[i], self.motor_nm[i]);
+            // The ideal drive: the carriage's weight, the cable's pull on it, and what brings
+            // it to the commanded rate within tau_s.
+            let cable_up = applied[i].tension_n * applied[i].direction[1];
+            let m = setup.elevator_mass_kg[i];
+            let force =
+                m * (-g + (self.drive_rate[i] - state.qd[p.elevator[i]]) / tau_s) - cable_up;
+            world.apply_joint_effort(p.elevator[i], force);
+            self.loads.motor_nm[i] = self.motor_nm[i];
+            self.loads.drive_n[i] = force;
+            let u = applied[i].direction;
+            self.loads.cable_on_splint_n[i] =
+                [-applied[i].tension_n * u[0], -applied[i].tension_n * u[1]];
+            if self.log.is_some() {
+                let c = world.frame_position(p.pulley_centre[i]);
+                let t = applied[i].from_point;
+                self.loads.cable_lever_m[i] = [t[0] - c[0], t[1] - c[1]];
+            }
+        }
+        if self.patient_n != 0.0 {
+            let n = Self::splint_direction(state.q[p.limb]);
+            world.apply_force_at_frame(p.splint, [self.patient_n * n[0], self.patient_n * n[1]]);
+        }
+        self.loads.patient_n = self.patient_n;
+        if let Some(log) = self.log.as_mut() {
+            log.steps.push(self.loads);
+        }
+        self.book_before(world, state, &applied);
+    }
+
+    fn stepped(&mut self, world: &World, state: &JointState, _step: u64, _t_s: f64) {
+        let p = &self.setup.parts;
+        let rest = self.rest(&state.q);
+        self.tensions = std::array::from_fn(|i| self.cables[i].state(world, rest[i]));
+        self.fresh = true;
+        let strain = [self.tensions[0].strain(), self.tensions[1].strain()];
+        self.acc.physics_step(
+            state.q[p.limb],
+            state.qd[p.pulley[0]],
+            strain,
+            self.state_mode == Mode::Passive,
+        );
+        self.book_after(world, state);
+    }
+}
+
+impl RomresPlant<'_> {
+    /// The rig's mechanical energy with the cables' elastic energy, J (the cables as
+    /// `self.tensions` holds them).
+    fn energy(&self, world: &World) -> f64 {
+        let elastic: f64 = (0..2)
+            .map(|i| self.cables[i].energy_j(&self.tensions[i]))
+            .sum();
+        world.kinetic_energy() + world.gravity_potential_energy() + elastic
+    }
+
+    /// Before a step: the loads' work will be counted against the displacement it makes.
+    fn book_before(&mut self, world: &World, state: &JointState, applied: &[CableState; 2]) {
+        if self.acc.energy_mut().start_j.is_none() {
+            let rest = self.rest(&state.q);
+            self.tensions = std::array::from_fn(|i| self.cables[i].state(world, rest[i]));
+            let e = self.energy(world);
+            self.acc.energy_mut().start_j = Some(e);
+        }
+        let damping: [f64; 2] = std::array::from_fn(|i| {
+            let c = self.cables[i].damping_ns_per_m;
+            let rate = applied[i].rate_mps;
+            if applied[i].tension_n > 0.0 {
+                c * rate * rate
+            } else {
+                0.0
+            }
+        });
+        self.before_q.copy_from_slice(&state.q);
+        self.before_loss = Some(damping);
+    }
+
+    /// After a step: the work done over it, and the book's residual.
+    fn book_after(&mut self, world: &World, state: &JointState) {
+        let Some(cable_loss) = self.before_loss.take() else {
+            return;
+        };
+        let q0 = &self.before_q;
+        let setup = self.setup;
+        let p = &setup.parts;
+        let dt = world.dt_s();
+        let dq = |j: usize| state.q[j] - q0[j];
+        let mut input = 0.0;
+        let mut lost = 0.0;
+        let mut moved = 0.0;
+        for i in 0..2 {
+            let w_motor = self.loads.motor_nm[i] * dq(p.pulley[i]);
+            let w_drive = self.loads.drive_n[i] * dq(p.elevator[i]);
+            input += w_motor + w_drive;
+            lost += cable_loss[i] * dt;
+            moved += w_motor.abs() + w_drive.abs();
+        }
+        let w_patient = self.loads.patient_n * setup.geometry.limb_length_m * dq(p.limb);
+        input += w_patient;
+        moved += w_patient.abs();
+        // The joints' own damping and Coulomb friction (the URDF's), which the engine applies:
+        // sliding, friction takes its whole torque times the way slid.
+        for (j, joint) in setup.model.joints.iter().enumerate() {
+            lost += joint.damping * state.qd[j] * dq(j) + joint.friction * dq(j).abs();
+        }
+        let elastic: f64 = self
+            .tensions
+            .iter()
+            .zip(&self.cables)
+            .map(|(s, c)| c.energy_j(s))
+            .sum();
+        let book = self.acc.energy_mut();
+        book.input_j += input;
+        book.dissipated_j += lost;
+        book.exchanged_j += moved + lost.abs();
+        book.max_elastic_j = book.max_elastic_j.max(elastic);
+        // The rig's energy (every body's motion and height) is checked against the book every
+        // few steps: the work is summed every step.
+        self.book_steps += 1;
+        if self.book_steps % BOOK_EVERY == 0 {
+            let e = self.energy(world);
+            let book = self.acc.energy_mut();
+            let residual = e - book.start_j.unwrap_or(e) - book.input_j + book.dissipated_j;
+            book.worst_residual_j = book.worst_residual_j.max(residual.abs());
+        }
+    }
+}
+
+impl Setup {
+    /// Runs the scenario.
+    pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
+        let (out, _) = self.simulate(keep_trace || sink.is_some(), sink, false)?;
+        Ok(out)
+    }
+
+    /// Runs the scenario and returns the loads it applied at every physics step.
+    pub fn record_loads(&self) -> Result<(RunOutput, RecordedLoads)> {
+        self.simulate(false, None, true)
+    }
+
+    fn simulate(
+        &self,
+        keep_trace: bool,
+        sink: Option<&mut dyn TraceSink>,
+        log: bool,
+    ) -> Result<(RunOutput, RecordedLoads)> {
+        let mut world = World::new(&self.model, &self.file.physics.settings())?;
+        let (q0, qd0) = self.initial_state();
+        world.set_state(&q0, &qd0)?;
+        let p = &self.parts;
+        let cab = &self.file.cables;
+        let mut cables = [0, 1].map(|i| {
+            ElasticCable::wound(
+                &world,
+                p.pulley_centre[i],
+                p.splint,
+                self.geometry.pulley_radius_m[i],
+                1.0,
+                cab.axial_stiffness_n,
+                cab.damping_ns_per_m,
+            )
+        });
+        // The free length that leaves each cable at its initial tension.
+        let rest0 = [0, 1].map(|i| {
+            let length = cables[i].state(&world, 0.0).length_m;
+            length / (1.0 + cab.initial_tension_n / cab.axial_stiffness_n)
+        });
+        for (c, r) in cables.iter_mut().zip(&rest0) {
+            c.stiffness_n_per_m = cab.axial_stiffness_n / r;
+        }
+        let pulley_sign = [0, 1].map(|i| match self.model.joints[p.pulley[i]].kind {
+            JointKind::Revolute { planar_sign } => planar_sign,
+            JointKind::Prismatic { .. } => 0.0,
+        });
+        let seed = self.file.scenario.seed;
+        let period = self.schedule.dt_s * self.schedule.steps_per_control as f64;
+        let delay = (self.file.sensors.inclinometer_delay_s / period).round() as usize;
+        let pushes: Vec<Pushing> = self
+            .file
+            .patient
+            .push
+            .iter()
+            .map(|push| Pushing {
+                push: AppliedPush {
+                    start_s: push.start_s,
+                    end_s: push.start_s + push.duration_s,
+                    assist: push.force_n > 0.0,
+                },
+                force_n: push.force_n,
+                along_motion: push.along_motion,
+                sign: None,
+            })
+            .collect();
+        let (rec, trace) = match keep_trace {
+            true => {
+                let (r, t) = Recorder::declare(self);
+                (Some(r), Some(t))
+            }
+            false => (None, None),
+        };
+        let mut plant = RomresPlant {
+            setup: self,
+            cables,
+            rest0,
+            psi0: [q0[p.pulley[0]], q0[p.pulley[1]]],
+            pulley_sign,
+            noise: Gaussian::new(seed, 1),
+            inclinometer: Delay::new(delay),
+            acc: Accumulator::new(
+                self.file.controller.calibration_s,
+                self.file.metrics.no_force_below_n,
+                pushes.iter().map(|p| p.push).collect(),
+            ),
+            pushes,
+            patient_n: 0.0,
+            rec,
+            state_mode: Mode::Passive,
+            drive_rate: [0.0; 2],
+            motor_nm: [0.0; 2],
+            loads: AppliedLoads::default(),
+            log: log.then(RecordedLoads::default),
+            before_q: vec![0.0; self.model.ndofs()],
+            before_loss: None,
+            tensions: [CableState::default(); 2],
+            fresh: false,
+            book_steps: 0,
+        };
+        let mut controller = Controller::new(
+            self.controller,
+            [q0[p.pulley[0]], q0[p.pulley[1]]],
+            q0[p.limb],
+        );
+        let outcome = cosim::run(
+            &self.model,
+            &mut world,
+            &self.schedule,
+            &mut plant,
+            &mut controller,
+            trace,
+            sink,
+        )?;
+        let metrics = plant.acc.finish();
+        Ok((
+            RunOutput {
+                scenario: self.file.scenario.name.clone(),
+                robot: "romres".into(),
+                sim_time_s: outcome.sim_time_s,
+                physics_steps: world.steps(),
+                metrics,
+                reference: crate::robots::published(&self.file.reference),
+                trace: outcome.trace,
+                incomplete: outcome.incomplete,
+            },
+            plant.log.take().unwrap_or_default(),
+        ))
+    }
+}
