@@ -95,6 +95,10 @@ pub struct RunArgs {
     /// Write the time series as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write the robot's table of the run as CSV (ROMRES: sampled like the paper's Appendix B
+    /// tables); `run` only.
+    #[arg(long)]
+    pub table: Option<PathBuf>,
     /// Override a scenario value by its dotted key, e.g. `--set controller.kd=50`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -209,16 +213,22 @@ fn write_json(path: &Path, value: &serde_json::Value) -> Result<()> {
 fn run(args: &RunArgs) -> Result<()> {
     let scenario = Scenario::load(&args.scenario, &args.set)?;
     // Fail on unwritable outputs before spending time on the simulation.
-    for p in [&args.json, &args.csv].into_iter().flatten() {
+    for p in [&args.json, &args.csv, &args.table].into_iter().flatten() {
         AtomicFile::new(p)?;
     }
     let prepared = robots::prepare(&scenario)?;
+    if args.table.is_some() && !prepared.has_table() {
+        return Err(scenario.error(format!(
+            "--table: robot '{}' has no table of its runs",
+            scenario.meta.robot
+        )));
+    }
     let rrd = rrd_path(args, &scenario, prepared.record_by_default());
     let timed = record_prepared(
         prepared.as_ref(),
         &scenario,
         rrd.as_deref(),
-        args.csv.is_some(),
+        args.csv.is_some() || args.table.is_some(),
     )?;
     emit(&table(&timed));
     if let Some(p) = &rrd {
@@ -229,6 +239,13 @@ fn run(args: &RunArgs) -> Result<()> {
     }
     if let Some(p) = &args.csv {
         record::csv::write_csv(&timed.output.trace, timed.output.incomplete.as_deref(), p)?;
+    }
+    if let (Some(p), Some(mut text)) = (&args.table, prepared.table(&timed.output)) {
+        if let Some(why) = &timed.output.incomplete {
+            text.push_str(&format!("# INCOMPLETE: {why}\n"));
+        }
+        AtomicFile::new(p)?.write_all(text.as_bytes())?;
+        emit(&format!("table: {}\n", p.display()));
     }
     match &timed.output.incomplete {
         Some(why) => Err(Error::Simulation(format!(
@@ -285,6 +302,9 @@ pub fn table(t: &Timed) -> String {
 
 fn validate(args: &RunArgs) -> Result<()> {
     let scenario = Scenario::load(&args.scenario, &args.set)?;
+    if args.table.is_some() {
+        return Err(scenario.error("--table is an option of `run`, not of `validate`"));
+    }
     let rrd = rrd_path(args, &scenario, true);
     for p in [&args.json, &args.csv, &rrd].into_iter().flatten() {
         AtomicFile::new(p)?;

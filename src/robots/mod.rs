@@ -85,6 +85,16 @@ pub trait Prepared: Send + Sync {
     fn simulate(&self, keep_trace: bool) -> Result<RunOutput> {
         self.run(keep_trace, None)
     }
+
+    /// Whether [`Prepared::table`] makes a table of a run (`rehabsim run --table`).
+    fn has_table(&self) -> bool {
+        false
+    }
+
+    /// The robot's table of a run whose trace was kept, as CSV text.
+    fn table(&self, _output: &RunOutput) -> Option<String> {
+        None
+    }
 }
 
 /// A scenario's `[reference]` table (published figures by metric key) as [`Prepared::reference`]

@@ -266,11 +266,13 @@ fn units(exp: &Experiment) -> Vec<Unit> {
         .collect()
 }
 
-/// The model with nothing but inertia: no damping, springs or limits (for identification).
+/// The model with nothing but inertia: no damping, friction, springs or limits (for
+/// identification).
 fn bare(model: &PlanarModel) -> PlanarModel {
     let mut m = model.clone();
     for j in &mut m.joints {
         j.damping = 0.0;
+        j.friction = 0.0;
         j.spring = None;
         j.limits = None;
     }

@@ -274,12 +274,18 @@ pub struct InitialSection {
 pub struct MetricsSection {
     /// The applied force below which the dummy counts as applying none, N.
     pub no_force_below_n: f64,
+    /// Compare the run with Table B.1 at its angles (the subject's passive exercise).
+    pub compare_table_b1: bool,
+    /// Rows of `run --table` every this many seconds (Appendix B: 15 s).
+    pub table_period_s: f64,
 }
 
 impl Default for MetricsSection {
     fn default() -> Self {
         Self {
             no_force_below_n: 0.1,
+            compare_table_b1: false,
+            table_period_s: 15.0,
         }
     }
 }

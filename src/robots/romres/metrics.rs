@@ -32,6 +32,88 @@ impl Rms {
     }
 }
 
+/// The run against Table B.1 at the table's angles: the first time the limb passes each row's
+/// angle in the row's direction after the calibration, what the elevators, pulleys and motors
+/// were doing.
+pub(super) struct TableComparison {
+    rows: Vec<super::identify::Row>,
+    rising: Vec<bool>,
+    /// Per row: H₁, H₂ (m), Ψ₁, Ψ₂ (rad), T₁, T₂ (N·m) in the run.
+    found: Vec<Option<[f64; 6]>>,
+    previous_theta: Option<f64>,
+}
+
+impl TableComparison {
+    pub(super) fn new() -> Self {
+        let rows = super::identify::rows();
+        let n = rows.len();
+        let rising = (0..n)
+            .map(|i| {
+                let (a, b) = if i + 1 < n { (i, i + 1) } else { (i - 1, i) };
+                rows[b].theta > rows[a].theta
+            })
+            .collect();
+        Self {
+            rows,
+            rising,
+            found: vec![None; n],
+            previous_theta: None,
+        }
+    }
+
+    /// A control step after the calibration: the limb angle and what to record.
+    pub(super) fn step(&mut self, theta: f64, values: [f64; 6]) {
+        if let Some(prev) = self.previous_theta {
+            for (k, row) in self.rows.iter().enumerate() {
+                let crossed = if self.rising[k] {
+                    prev < row.theta && theta >= row.theta
+                } else {
+                    prev > row.theta && theta <= row.theta
+                };
+                if crossed && self.found[k].is_none() {
+                    self.found[k] = Some(values);
+                }
+            }
+        }
+        self.previous_theta = Some(theta);
+    }
+
+    /// The rows matched: (table row, the run's values).
+    pub(super) fn matched(&self) -> Vec<(super::identify::Row, [f64; 6])> {
+        self.rows
+            .iter()
+            .zip(&self.found)
+            .filter_map(|(r, f)| f.map(|v| (*r, v)))
+            .collect()
+    }
+
+    fn write(&self, m: &mut Metrics) {
+        let matched = self.matched();
+        let n = matched.len().max(1) as f64;
+        let (mut h, mut psi, mut t_sim, mut t_table) = (0.0, 0.0, [0.0; 2], [0.0; 2]);
+        for (row, v) in &matched {
+            for i in 0..2 {
+                h += (v[i] - row.h[i]).powi(2);
+                psi += ((v[2 + i] - row.psi[i]) / row.psi[i]).powi(2);
+                t_sim[i] += v[4 + i] / n;
+                t_table[i] += row.torque_nm[i] / n;
+            }
+        }
+        m.number("table_b1_rows_matched", matched.len() as f64);
+        m.number("table_b1_h_rms_mm", 1000.0 * (h / (2.0 * n)).sqrt());
+        m.number("table_b1_psi_rel_rms", (psi / (2.0 * n)).sqrt());
+        m.by_name(
+            "table_b1_mean_motor_torque_nm",
+            vec![
+                ("t1_run".into(), t_sim[0]),
+                ("t1_table".into(), t_table[0]),
+                ("t2_run".into(), t_sim[1]),
+                ("t2_table".into(), t_table[1]),
+            ],
+        );
+    }
+}
+
 /// Metrics gathered while the run goes.
 pub(super) struct Accumulator {
     calibration_s: f64,
@@ -55,6 +137,8 @@ pub(super) struct Accumulator {
     resumed: u64,
     peak_torque: [f64; 2],
     energy: Energy,
+    /// The comparison with Table B.1, when the scenario asks for it.
+    pub(super) table: Option<TableComparison>,
 }
 
 /// The energy book: what went in and out, against what the rig holds.
@@ -98,6 +182,7 @@ impl Accumulator {
             resumed: 0,
             peak_torque: [0.0; 2],
             energy: Energy::default(),
+            table: None,
         }
     }
 
@@ -284,6 +369,9 @@ impl Accumulator {
             100.0 * e.worst_residual_j / e.exchanged_j.max(1e-12),
         );
         m.number("max_cable_elastic_energy_j", e.max_elastic_j);
+        if let Some(t) = &self.table {
+            t.write(&mut m);
+        }
         m
     }
 }

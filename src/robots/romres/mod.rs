@@ -72,4 +72,63 @@ impl Prepared for Setup {
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         Setup::run(self, keep_trace, sink)
     }
+
+    fn has_table(&self) -> bool {
+        true
+    }
+
+    fn table(&self, output: &RunOutput) -> Option<String> {
+        Some(self.appendix_b_table(&output.trace))
+    }
+}
+
+impl Setup {
+    /// The run sampled like the paper's Appendix B tables, every `[metrics] table_period_s`:
+    /// time, Θ, Ψ₁, Ψ₂, T₁, T₂, F_p (the estimate), F_aa, F_sa (signed by the direction), H₁, H₂.
+    pub fn appendix_b_table(&self, trace: &crate::trace::Trace) -> String {
+        // (series, decimals): Table B.1's precision, one digit more.
+        let columns = [
+            ("limb_actual_deg", 2),
+            ("pulley1_actual_rad", 2),
+            ("pulley2_actual_rad", 2),
+            ("motor1_nm", 3),
+            ("motor2_nm", 3),
+            ("patient_estimated_n", 2),
+            ("F_aa_n", 0),
+            ("F_sa_n", 0),
+            ("elevator1_actual_mm", 1),
+            ("elevator2_actual_mm", 1),
+        ];
+        let series: Vec<Option<&Vec<f64>>> = columns
+            .iter()
+            .map(|(name, _)| {
+                trace
+                    .series
+                    .iter()
+                    .find(|s| s.csv_name == *name)
+                    .map(|s| &s.values)
+            })
+            .collect();
+        let mut out = String::from(
+            "time_s,theta_deg,psi1_rad,psi2_rad,t1_nm,t2_nm,fp_n,faa_n,fsa_n,h1_mm,h2_mm\n",
+        );
+        let period = self.file.metrics.table_period_s.max(1e-3);
+        let mut next = 0.0;
+        for (k, &t) in trace.time_s.iter().enumerate() {
+            if t + 1e-9 < next {
+                continue;
+            }
+            next += period;
+            out.push_str(&format!("{t:.2}"));
+            for (s, (_, decimals)) in series.iter().zip(&columns) {
+                // Empty while the force calculator calibrates (its estimate is not yet).
+                match s.and_then(|v| v.get(k)).copied().filter(|v| v.is_finite()) {
+                    Some(v) => out.push_str(&format!(",{v:.decimals$}", decimals = *decimals)),
+                    None => out.push(','),
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
 }

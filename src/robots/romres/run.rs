@@ -49,7 +49,11 @@ pub struct AppliedLoads {
 /// A run's loads per physics step, for validating the analytic model open loop.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RecordedLoads {
-    /// Per physics step.
+    /// The physics step the log starts at.
+    pub from_step: u64,
+    /// The joint state there (coordinates, rates).
+    pub start: (Vec<f64>, Vec<f64>),
+    /// Per physics step from there.
     pub steps: Vec<AppliedLoads>,
 }
 
@@ -192,6 +196,21 @@ impl Plant for RomresPlant<'_> {
         let h = [state.q[p.elevator[0]], state.q[p.elevator[1]]];
         let psi = [state.q[p.pulley[0]], state.q[p.pulley[1]]];
         let lead = g.jacobian(0, theta, h[0])[0].abs();
+        if at.t_s >= self.setup.file.controller.calibration_s {
+            if let Some(t) = self.acc.table.as_mut() {
+                t.step(
+                    theta,
+                    [
+                        h[0],
+                        h[1],
+                        psi[0],
+                        psi[1],
+                        cmd.pulley_torque_nm[0],
+                        cmd.pulley_torque_nm[1],
+                    ],
+                );
+            }
+        }
         self.acc.control_step(
             at.t_s,
             cmd,
@@ -250,7 +269,7 @@ impl Plant for RomresPlant<'_> {
         world: &mut World,
         state: &JointState,
         _cmd: &Command,
-        _step: u64,
+        step: u64,
         _t_s: f64,
     ) {
         let setup = self.setup;
@@ -278,7 +297,7 @@ impl Plant for RomresPlant<'_> {
             let u = applied[i].direction;
             self.loads.cable_on_splint_n[i] =
                 [-applied[i].tension_n * u[0], -applied[i].tension_n * u[1]];
-            if self.log.is_some() {
+            if self.log.as_ref().is_some_and(|l| step >= l.from_step) {
                 let c = world.frame_position(p.pulley_centre[i]);
                 let t = applied[i].from_point;
                 self.loads.cable_lever_m[i] = [t[0] - c[0], t[1] - c[1]];
@@ -289,7 +308,10 @@ impl Plant for RomresPlant<'_> {
             world.apply_force_at_frame(p.splint, [self.patient_n * n[0], self.patient_n * n[1]]);
         }
         self.loads.patient_n = self.patient_n;
-        if let Some(log) = self.log.as_mut() {
+        if let Some(log) = self.log.as_mut().filter(|l| step >= l.from_step) {
+            if log.steps.is_empty() {
+                log.start = (state.q.clone(), state.qd.clone());
+            }
             log.steps.push(self.loads);
         }
         self.book_before(world, state, &applied);
@@ -396,20 +418,22 @@ impl RomresPlant<'_> {
 impl Setup {
     /// Runs the scenario.
     pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
-        let (out, _) = self.simulate(keep_trace || sink.is_some(), sink, false)?;
+        let (out, _) = self.simulate(keep_trace || sink.is_some(), sink, None)?;
         Ok(out)
     }
 
-    /// Runs the scenario and returns the loads it applied at every physics step.
-    pub fn record_loads(&self) -> Result<(RunOutput, RecordedLoads)> {
-        self.simulate(false, None, true)
+    /// Runs the scenario and returns the loads it applied at every physics step from
+    /// `from_s` on, with the state there.
+    pub fn record_loads(&self, from_s: f64) -> Result<(RunOutput, RecordedLoads)> {
+        let from = (from_s / self.schedule.dt_s).round() as u64;
+        self.simulate(false, None, Some(from))
     }
 
     fn simulate(
         &self,
         keep_trace: bool,
         sink: Option<&mut dyn TraceSink>,
-        log: bool,
+        log_from: Option<u64>,
     ) -> Result<(RunOutput, RecordedLoads)> {
         let mut world = World::new(&self.model, &self.file.physics.settings())?;
         let (q0, qd0) = self.initial_state();
@@ -485,13 +509,19 @@ impl Setup {
             drive_rate: [0.0; 2],
             motor_nm: [0.0; 2],
             loads: AppliedLoads::default(),
-            log: log.then(RecordedLoads::default),
+            log: log_from.map(|from_step| RecordedLoads {
+                from_step,
+                ..RecordedLoads::default()
+            }),
             before_q: vec![0.0; self.model.ndofs()],
             before_loss: None,
             tensions: [CableState::default(); 2],
             fresh: false,
             book_steps: 0,
         };
+        if self.file.metrics.compare_table_b1 {
+            plant.acc.table = Some(super::metrics::TableComparison::new());
+        }
         let mut controller = Controller::new(
             self.controller,
             [q0[p.pulley[0]], q0[p.pulley[1]]],

@@ -52,6 +52,9 @@ pub struct ValidateFile {
 pub struct ValidateSection {
     /// The ROMRES run scenario whose loads are replayed.
     pub replay: String,
+    /// When in that run the replay starts, s (the replay lasts `scenario.duration_s`).
+    #[serde(default)]
+    pub start_s: f64,
     /// Rerun at dt/2 and dt/4 (default true).
     #[serde(default = "yes")]
     pub convergence: bool,
@@ -185,15 +188,23 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             ),
         ));
     }
-    // The closed-loop run, as long as the replay.
-    let mut short = run_scenario.clone();
-    short.meta.duration_s = scenario.meta.duration_s.min(run_scenario.meta.duration_s);
+    // The closed-loop run up to the replay's end.
+    let end = v.start_s + scenario.meta.duration_s;
+    if !(v.start_s >= 0.0 && end <= run_scenario.meta.duration_s) {
+        return Err(scenario.error_at(
+            "validate.start_s",
+            format!(
+                "validate.start_s = {} s plus scenario.duration_s = {} s must lie within the replayed run's {} s",
+                v.start_s, scenario.meta.duration_s, run_scenario.meta.duration_s
+            ),
+        ));
+    }
     let mut setup = setup;
-    setup.schedule.total_steps = (short.meta.duration_s / setup.schedule.dt_s).round() as u64;
-    let (closed, loads) = setup.record_loads()?;
+    setup.schedule.total_steps = (end / setup.schedule.dt_s).round() as u64;
+    let (closed, loads) = setup.record_loads(v.start_s)?;
     let model = setup.model.clone();
     let analytic = analytic_model(&setup);
-    let (q0, qd0) = setup.initial_state();
+    let (q0, qd0) = loads.start.clone();
     let p = setup.parts;
     let dt = setup.schedule.dt_s;
     let at = |t: f64, loads: &RecordedLoads| {
@@ -262,7 +273,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
         physics: file.physics.settings(),
         q0,
         qd0,
-        duration_s: short.meta.duration_s,
+        duration_s: scenario.meta.duration_s,
         reference_substeps: 10,
         conservative: false,
         analytic_input: &analytic_input,
@@ -274,7 +285,12 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
     let m = &closed.metrics;
     let note = |k: &str| m.get(k).map_or("-".into(), crate::metrics::fmt);
     report.notes.push((
-        format!("the replayed run ({} s of {})", fmt_s(short.meta.duration_s), run_scenario.meta.name),
+        format!(
+            "the replayed run ({} s of {} from {} s)",
+            fmt_s(end),
+            run_scenario.meta.name,
+            fmt_s(v.start_s)
+        ),
         format!(
             "max cable strain {} %, cables' peak elastic energy {} J, energy book residual {} J of {} J exchanged ({} %)",
             note("max_cable_strain_pct"),
@@ -315,10 +331,11 @@ fn analytic_model(setup: &Setup) -> RomresModel {
         gravity[p.elevator[i]] = setup.elevator_mass_kg[i] * g;
         inertia[p.pulley[i]] = model.links[model.joints[p.pulley[i]].child].inertia_kgm2;
     }
-    // Coulomb friction, set-valued in the engine, as a steep tanh (0.2 rad/s: as steep as RK4
-    // at a tenth of the step stays stable); viscous friction is the joints' damping.
+    // Coulomb friction, set-valued in the engine, as a tanh over 1 mm/s: exact while the
+    // pulleys slide (a replay window must hold no reversal: RK4 would not take the tanh's
+    // slope through zero speed); viscous friction is the joints' damping.
     for (j, joint) in model.joints.iter().enumerate() {
-        friction[j] = (joint.friction, 0.2, 0.0);
+        friction[j] = (joint.friction, 1e-3, 0.0);
     }
     RomresModel {
         names: model.joints.iter().map(|j| j.name.clone()).collect(),
@@ -412,12 +429,18 @@ fn kinematic_checks(setup: &Setup) -> Result<Vec<Mismatch>> {
         });
         out.push(Mismatch {
             equation: format!("({})", 25 + i),
-            entry: format!("H{} as printed, tan(pi - theta) (error over L)", i + 1),
+            entry: format!(
+                "H{} as printed, tan(pi - theta), vs the engine's perpendicular (error over L)",
+                i + 1
+            ),
             max_rel_error: printed_h[i],
         });
         out.push(Mismatch {
             equation: format!("({}) corrected", 25 + i),
-            entry: format!("H{} with -cot(theta) (error over L)", i + 1),
+            entry: format!(
+                "H{} with -cot(theta), point pulleys, vs the engine's wound cable (error over L: about r/L)",
+                i + 1
+            ),
             max_rel_error: derived_h[i],
         });
     }

@@ -251,7 +251,13 @@ impl crate::cosim::Controller for Controller {
             let e = sn.pulley_rad[i] - self.psi_ref[i];
             let e_rate = psi_rate[i] - ref_rate[i];
             feed_forward[i] = WIND[i] * load[i] * r;
-            let impedance = s.inertia_kgm2 / s.md * (f_p * r - d * e_rate - k * e);
+            // The patient's force on this pulley, F_p r in Eq. (10). The paper's two pulleys
+            // share a radius; with two, F_p r_i would make them yield by limb angles in the
+            // ratio of r_i², and they would pull against each other (both cables at 115 N in
+            // the assisted exercise). F_p r̄²/r_i, r̄ the radii's geometric mean, makes both
+            // yield by the same angle.
+            let r_mean_sq = g.pulley_radius_m[0] * g.pulley_radius_m[1];
+            let impedance = s.inertia_kgm2 / s.md * (f_p * r_mean_sq / r - d * e_rate - k * e);
             if let (true, Some(p)) = (s.observer, prev) {
                 let accel = (psi_rate[i] - p.psi_rate[i]) / dt;
                 let raw = p.torque_nm[i] - p.feed_forward_nm[i] - s.inertia_kgm2 * accel;
