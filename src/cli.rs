@@ -449,8 +449,31 @@ fn sweep(args: &SweepArgs) -> Result<()> {
             .ok()
             .and_then(|o| study::number(&o.metrics, key))
     };
-    // One PNG per metric that varies, drawn in parallel.
+    let text_of = |r: &study::RunResult, key: &str| -> Option<String> {
+        r.output
+            .as_ref()
+            .ok()
+            .and_then(|o| o.metrics.get_text(key).map(str::to_string))
+    };
+    // One PNG per metric that varies, drawn in parallel: a heat map of a number, a category
+    // map of a text (a classification) over two axes.
     let draw = |key: &String| -> Result<bool> {
+        let texts: Vec<String> = results.iter().filter_map(|r| text_of(r, key)).collect();
+        if let ([(kx, xs), (ky, ys)], Some(first)) = (axes.as_slice(), texts.first()) {
+            if texts.iter().all(|t| t == first) {
+                return Ok(false);
+            }
+            let z: Vec<Vec<Option<String>>> = (0..xs.len())
+                .map(|i| {
+                    (0..ys.len())
+                        .map(|j| text_of(&results[i * ys.len() + j], key))
+                        .collect()
+                })
+                .collect();
+            let file = args.out.join(format!("{key}.png"));
+            crate::plot::category_map(&file, key, (kx, xs), (ky, ys), &z)?;
+            return Ok(true);
+        }
         let vals: Vec<f64> = results.iter().filter_map(|r| value_of(r, key)).collect();
         let varies = vals
             .iter()

@@ -114,11 +114,109 @@ pub fn heat_map(
         .filter(|v| v.is_finite())
         .collect();
     let (lo, hi) = bounds(finite.iter().copied());
+    let cells: Vec<Vec<Cell>> = z
+        .iter()
+        .map(|col| {
+            col.iter()
+                .map(|v| match v {
+                    Some(v) if v.is_finite() => {
+                        let u = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
+                        Cell {
+                            color: ViridisRGB::get_color(u),
+                            text: crate::metrics::fmt(*v),
+                            dark_text: u > 0.6,
+                        }
+                    }
+                    _ => Cell::failed(),
+                })
+                .collect()
+        })
+        .collect();
+    grid_plot(path, title, (x_label, x), (y_label, y), &cells, &[])
+}
+
+/// A map of a categorical result (a text metric such as a classification) over swept values
+/// `x[i]` (columns) and `y[j]` (rows): one colour per category, named in a legend.
+pub fn category_map(
+    path: &Path,
+    title: &str,
+    x_axis: (&str, &[String]),
+    y_axis: (&str, &[String]),
+    z: &[Vec<Option<String>>],
+) -> Result<()> {
+    let mut names: Vec<&str> = z.iter().flatten().flatten().map(String::as_str).collect();
+    names.sort_unstable();
+    names.dedup();
+    // Okabe and Ito's colour-blind-safe palette.
+    const PALETTE: [RGBColor; 7] = [
+        RGBColor(230, 159, 0),
+        RGBColor(213, 94, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(86, 180, 233),
+        RGBColor(204, 121, 167),
+        RGBColor(0, 114, 178),
+        RGBColor(240, 228, 66),
+    ];
+    let color = |n: &str| {
+        let i = names.iter().position(|m| *m == n).unwrap_or(0);
+        PALETTE[i % PALETTE.len()]
+    };
+    let cells: Vec<Vec<Cell>> = z
+        .iter()
+        .map(|col| {
+            col.iter()
+                .map(|v| match v {
+                    Some(n) => Cell {
+                        color: color(n),
+                        text: String::new(),
+                        dark_text: false,
+                    },
+                    None => Cell::failed(),
+                })
+                .collect()
+        })
+        .collect();
+    let legend: Vec<(String, RGBColor)> = names.iter().map(|n| (n.to_string(), color(n))).collect();
+    grid_plot(path, title, x_axis, y_axis, &cells, &legend)
+}
+
+/// One cell of a grid plot.
+struct Cell {
+    color: RGBColor,
+    text: String,
+    dark_text: bool,
+}
+
+impl Cell {
+    fn failed() -> Self {
+        Self {
+            color: RGBColor(200, 200, 200),
+            text: "failed".into(),
+            dark_text: true,
+        }
+    }
+}
+
+/// Cells over two swept axes, with an optional legend strip below.
+fn grid_plot(
+    path: &Path,
+    title: &str,
+    (x_label, x): (&str, &[String]),
+    (y_label, y): (&str, &[String]),
+    cells: &[Vec<Cell>],
+    legend: &[(String, RGBColor)],
+) -> Result<()> {
     write_png(path, |p| {
         let root = BitMapBackend::new(p, (800, 600)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (area, strip) = if legend.is_empty() {
+            (root.clone(), None)
+        } else {
+            let (a, b) = root.split_vertically(560);
+            (a, Some(b))
+        };
         let (nx, ny) = (x.len(), y.len());
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(&area)
             .caption(title, ("sans-serif", 22))
             .margin(15)
             .x_label_area_size(45)
@@ -144,38 +242,46 @@ pub fn heat_map(
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| e.to_string())?;
-        for (i, col) in z.iter().enumerate() {
-            for (j, v) in col.iter().enumerate() {
-                let (color, text) = match v {
-                    Some(v) if v.is_finite() => {
-                        let u = if hi > lo { (v - lo) / (hi - lo) } else { 0.5 };
-                        (ViridisRGB::get_color(u), crate::metrics::fmt(*v))
-                    }
-                    _ => (RGBColor(200, 200, 200), "failed".into()),
-                };
+        for (i, col) in cells.iter().enumerate() {
+            for (j, c) in col.iter().enumerate() {
                 let (e0, e1) = (SegmentValue::Exact(i), SegmentValue::Exact(j));
                 let (f0, f1) = (SegmentValue::Exact(i + 1), SegmentValue::Exact(j + 1));
                 chart
                     .draw_series(std::iter::once(Rectangle::new(
                         [(e0, e1), (f0, f1)],
-                        color.filled(),
+                        c.color.filled(),
                     )))
                     .map_err(|e| e.to_string())?;
-                let label_color = if v.is_some_and(|v| hi > lo && (v - lo) / (hi - lo) > 0.6) {
-                    BLACK
-                } else {
-                    WHITE
-                };
+                if c.text.is_empty() {
+                    continue;
+                }
+                let text_color = if c.dark_text { BLACK } else { WHITE };
                 chart
                     .draw_series(std::iter::once(Text::new(
-                        text,
+                        c.text.clone(),
                         (SegmentValue::CenterOf(i), SegmentValue::CenterOf(j)),
                         ("sans-serif", 15)
                             .into_font()
-                            .color(&label_color)
+                            .color(&text_color)
                             .pos(Pos::new(HPos::Center, VPos::Center)),
                     )))
                     .map_err(|e| e.to_string())?;
+            }
+        }
+        if let Some(strip) = strip {
+            let mut x0 = 90;
+            for (name, color) in legend {
+                strip
+                    .draw(&Rectangle::new([(x0, 8), (x0 + 22, 28)], color.filled()))
+                    .map_err(|e| e.to_string())?;
+                strip
+                    .draw(&Text::new(
+                        name.replace('_', " "),
+                        (x0 + 30, 10),
+                        ("sans-serif", 16).into_font(),
+                    ))
+                    .map_err(|e| e.to_string())?;
+                x0 += 40 + 10 * name.len() as i32;
             }
         }
         root.present().map_err(|e| e.to_string())

@@ -19,6 +19,9 @@ struct Case {
     expect: Vec<String>,
     #[serde(default)]
     args: Vec<String>,
+    /// The scenario a URDF runs through (default `scenarios/cable_leg_passive.toml`).
+    #[serde(default)]
+    scenario: Option<String>,
 }
 
 #[test]
@@ -49,7 +52,11 @@ fn every_bad_input_gets_its_error() {
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_rehabsim"));
         cmd.current_dir(out.path()).arg("run");
         if case.file.ends_with(".urdf") {
-            cmd.arg(common::repo("scenarios/cable_leg_passive.toml"))
+            let scenario = case
+                .scenario
+                .as_deref()
+                .unwrap_or("scenarios/cable_leg_passive.toml");
+            cmd.arg(common::repo(scenario))
                 .arg("--set")
                 .arg(format!("model.urdf=\"{}\"", path.display()));
         } else {

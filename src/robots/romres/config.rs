@@ -22,6 +22,9 @@ pub struct RomresFile {
     pub cables: CableSection,
     /// `[exercise]`.
     pub exercise: ExerciseSection,
+    /// `[step]`: a step test of the pulley controller instead of the exercise.
+    #[serde(default)]
+    pub step: Option<StepSection>,
     /// `[controller]`.
     pub controller: ControllerSection,
     /// `[elevators]`.
@@ -82,6 +85,28 @@ pub struct CableSection {
     pub damping_ns_per_m: f64,
     /// Tension both cables start with, N.
     pub initial_tension_n: f64,
+    /// The cables tied to the splint (default true); false runs the pulleys with no load, as
+    /// the step tests of section 5.1 do.
+    #[serde(default = "yes")]
+    pub attached: bool,
+}
+
+/// `[step]`: section 5.1's test of the pulley impedance controller instead of an exercise: a
+/// step of pulley 1's position reference, the pulleys unloaded.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepSection {
+    /// The step, rad.
+    pub step_rad: f64,
+    /// When, s.
+    pub at_s: f64,
+    /// Within this of the target (rad) the pulley has reached it.
+    pub reach_tolerance_rad: f64,
+    /// More sign changes of the error than this per second (after the first `settle_s`)
+    /// oscillate.
+    pub oscillation_crossings_per_s: f64,
+    /// Time after the step before the error is judged, s.
+    pub settle_s: f64,
 }
 
 /// `[exercise]`: what the therapist sets.

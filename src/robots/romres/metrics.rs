@@ -114,6 +114,134 @@ impl TableComparison {
     }
 }
 
+/// Section 5.1's judgement of a step response: does pulley 1 reach its new reference and
+/// settle there, keep oscillating, or stop short of it?
+///
+/// After `settle_s` the error is watched to the end of the run. The pulley oscillates when its
+/// error keeps changing sign (more than `oscillation_crossings_per_s`), or when it keeps moving
+/// back and forth over the last half second by more than the reach tolerance (its path there
+/// less its net displacement: a chatter that need not straddle the target, where a slow creep
+/// towards the target moves one way and does not count). Otherwise it has reached the target when its mean error over that
+/// last half second is within the tolerance, and has not reached it when not.
+pub(super) struct StepJudge {
+    target_rad: f64,
+    at_s: f64,
+    settle_s: f64,
+    tolerance: f64,
+    crossings_per_s: f64,
+    overshoot: f64,
+    crossings: u64,
+    sign: i8,
+    window_s: f64,
+    final_sum: f64,
+    final_n: u64,
+    /// Over the final window: the first position, the last, and the path between.
+    final_first: Option<f64>,
+    final_last: f64,
+    final_path: f64,
+    end_s: f64,
+}
+
+/// The last stretch of a step run over which reaching and motion are judged, s.
+const FINAL_WINDOW_S: f64 = 0.5;
+
+impl StepJudge {
+    pub(super) fn new(target_rad: f64, step: &super::config::StepSection, end_s: f64) -> Self {
+        Self {
+            target_rad,
+            at_s: step.at_s,
+            settle_s: step.settle_s,
+            tolerance: step.reach_tolerance_rad,
+            crossings_per_s: step.oscillation_crossings_per_s,
+            overshoot: 0.0,
+            crossings: 0,
+            sign: 0,
+            window_s: 0.0,
+            final_sum: 0.0,
+            final_n: 0,
+            final_first: None,
+            final_last: 0.0,
+            final_path: 0.0,
+            end_s,
+        }
+    }
+
+    /// Pulley 1 at time `t` (`step_sign`: the step's direction).
+    pub(super) fn step(&mut self, t: f64, psi: f64, dt: f64, step_sign: f64) {
+        if t < self.at_s {
+            return;
+        }
+        let e = psi - self.target_rad;
+        self.overshoot = self.overshoot.max(step_sign * e);
+        if t < self.at_s + self.settle_s {
+            return;
+        }
+        self.window_s += dt;
+        let s = if e > 0.1 * self.tolerance {
+            1
+        } else if e < -0.1 * self.tolerance {
+            -1
+        } else {
+            0
+        };
+        if s != 0 {
+            if self.sign != 0 && s != self.sign {
+                self.crossings += 1;
+            }
+            self.sign = s;
+        }
+        if t >= self.end_s - FINAL_WINDOW_S {
+            self.final_sum += e.abs();
+            self.final_n += 1;
+            if self.final_first.is_none() {
+                self.final_first = Some(psi);
+            } else {
+                self.final_path += (psi - self.final_last).abs();
+            }
+            self.final_last = psi;
+        }
+    }
+
+    /// The verdict: `(name, code)`, code 0 stable, 1 oscillating, 2 not reaching.
+    pub(super) fn verdict(&self) -> (&'static str, f64) {
+        let final_error = self.final_error();
+        let swing = self.back_and_forth();
+        if self.crossings_per_s() > self.crossings_per_s || swing > self.tolerance {
+            ("oscillating", 1.0)
+        } else if final_error > self.tolerance {
+            ("not_reaching", 2.0)
+        } else {
+            ("stable", 0.0)
+        }
+    }
+
+    /// The final window's path less its net displacement, rad.
+    fn back_and_forth(&self) -> f64 {
+        let net = self
+            .final_first
+            .map_or(0.0, |f| (self.final_last - f).abs());
+        (self.final_path - net).max(0.0)
+    }
+
+    fn final_error(&self) -> f64 {
+        self.final_sum / self.final_n.max(1) as f64
+    }
+
+    fn crossings_per_s(&self) -> f64 {
+        self.crossings as f64 / self.window_s.max(1e-9)
+    }
+
+    fn write(&self, m: &mut Metrics) {
+        let (class, code) = self.verdict();
+        m.number("step_overshoot_rad", self.overshoot);
+        m.number("step_final_error_rad", self.final_error());
+        m.number("step_crossings_per_s", self.crossings_per_s());
+        m.number("step_back_and_forth_rad", self.back_and_forth());
+        m.text("classification", class);
+        m.number("step_class_code", code);
+    }
+}
+
 /// Metrics gathered while the run goes.
 pub(super) struct Accumulator {
     calibration_s: f64,
@@ -139,6 +267,8 @@ pub(super) struct Accumulator {
     energy: Energy,
     /// The comparison with Table B.1, when the scenario asks for it.
     pub(super) table: Option<TableComparison>,
+    /// The step test's judgement, in a step test.
+    pub(super) step: Option<StepJudge>,
 }
 
 /// The energy book: what went in and out, against what the rig holds.
@@ -183,6 +313,7 @@ impl Accumulator {
             peak_torque: [0.0; 2],
             energy: Energy::default(),
             table: None,
+            step: None,
         }
     }
 
@@ -371,6 +502,9 @@ impl Accumulator {
         m.number("max_cable_elastic_energy_j", e.max_elastic_j);
         if let Some(t) = &self.table {
             t.write(&mut m);
+        }
+        if let Some(s) = &self.step {
+            s.write(&mut m);
         }
         m
     }

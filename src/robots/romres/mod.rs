@@ -61,12 +61,18 @@ impl Prepared for Setup {
     }
 
     fn metric_names(&self) -> Vec<String> {
-        metrics::Accumulator::new(0.0, 0.0, Vec::new())
-            .finish()
-            .rows()
-            .into_iter()
-            .map(|(k, _)| k)
-            .collect()
+        // Every key any ROMRES run can write, the step test's and the Table B.1 comparison's too.
+        let mut acc = metrics::Accumulator::new(0.0, 0.0, Vec::new());
+        acc.table = Some(metrics::TableComparison::new());
+        let step = config::StepSection {
+            step_rad: 1.0,
+            at_s: 0.0,
+            reach_tolerance_rad: 1.0,
+            oscillation_crossings_per_s: 1.0,
+            settle_s: 0.0,
+        };
+        acc.step = Some(metrics::StepJudge::new(0.0, &step, 1.0));
+        acc.finish().rows().into_iter().map(|(k, _)| k).collect()
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -103,6 +103,15 @@ impl RomresPlant<'_> {
         })
     }
 
+    /// Both cables' state now: slack and tensionless when they are untied (a step test).
+    fn cable_states(&self, world: &World, q: &[f64]) -> [CableState; 2] {
+        if !self.setup.file.cables.attached {
+            return [CableState::default(); 2];
+        }
+        let rest = self.rest(q);
+        std::array::from_fn(|i| self.cables[i].state(world, rest[i]))
+    }
+
     fn set_stiffness(&mut self, rest: &[f64; 2]) {
         let ea = self.setup.file.cables.axial_stiffness_n;
         for (c, r) in self.cables.iter_mut().zip(rest) {
@@ -126,8 +135,7 @@ impl Plant for RomresPlant<'_> {
         let quantise = |x: f64, step: f64| (x / step).round() * step;
         // The cables' state after the last step (`stepped` keeps it), or now at the start.
         if !self.fresh {
-            let rest = self.rest(&state.q);
-            self.tensions = std::array::from_fn(|i| self.cables[i].state(world, rest[i]));
+            self.tensions = self.cable_states(world, &state.q);
         }
         let mut load = [0.0; 2];
         for i in 0..2 {
@@ -277,8 +285,10 @@ impl Plant for RomresPlant<'_> {
         let rest = self.rest(&state.q);
         self.set_stiffness(&rest);
         let mut applied = [CableState::default(); 2];
-        for i in 0..2 {
-            applied[i] = self.cables[i].apply(world, rest[i]);
+        if setup.file.cables.attached {
+            for i in 0..2 {
+                applied[i] = self.cables[i].apply(world, rest[i]);
+            }
         }
         let g = -setup.file.physics.gravity_mps2;
         let tau_s = setup.file.elevators.servo_time_constant_s;
@@ -317,11 +327,19 @@ impl Plant for RomresPlant<'_> {
         self.book_before(world, state, &applied);
     }
 
-    fn stepped(&mut self, world: &World, state: &JointState, _step: u64, _t_s: f64) {
+    fn stepped(&mut self, world: &World, state: &JointState, _step: u64, t_s: f64) {
         let p = &self.setup.parts;
-        let rest = self.rest(&state.q);
-        self.tensions = std::array::from_fn(|i| self.cables[i].state(world, rest[i]));
+        self.tensions = self.cable_states(world, &state.q);
         self.fresh = true;
+        if let Some(judge) = self.acc.step.as_mut() {
+            let step = self
+                .setup
+                .file
+                .step
+                .as_ref()
+                .map_or(1.0, |s| s.step_rad.signum());
+            judge.step(t_s, state.q[p.pulley[0]], world.dt_s(), step);
+        }
         let strain = [self.tensions[0].strain(), self.tensions[1].strain()];
         self.acc.physics_step(
             state.q[p.limb],
@@ -519,6 +537,13 @@ impl Setup {
             fresh: false,
             book_steps: 0,
         };
+        if let Some(st) = &self.file.step {
+            plant.acc.step = Some(super::metrics::StepJudge::new(
+                q0[p.pulley[0]] + st.step_rad,
+                st,
+                self.schedule.total_steps as f64 * self.schedule.dt_s,
+            ));
+        }
         if self.file.metrics.compare_table_b1 {
             plant.acc.table = Some(super::metrics::TableComparison::new());
         }

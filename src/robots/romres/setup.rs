@@ -398,6 +398,26 @@ impl Setup {
                 format!("record.sample_period_s = {} must be a whole multiple of controller.period_s = {}", rec.sample_period_s, c.period_s),
             ));
         }
+        if let Some(st) = &file.step {
+            if !(st.step_rad.is_finite() && st.step_rad != 0.0) {
+                return Err(bad(
+                    "step.step_rad",
+                    format!(
+                        "step.step_rad must be a non-zero angle, got {}",
+                        st.step_rad
+                    ),
+                ));
+            }
+            if !(st.at_s >= 0.0 && st.at_s + st.settle_s + 0.5 <= scenario.meta.duration_s) {
+                return Err(bad("step.at_s", format!("step.at_s + step.settle_s must leave the last 0.5 s of the run ({} s) to judge the response", scenario.meta.duration_s)));
+            }
+            if !(st.reach_tolerance_rad > 0.0
+                && st.oscillation_crossings_per_s > 0.0
+                && st.settle_s >= 0.0)
+            {
+                return Err(bad("step.reach_tolerance_rad", "step: reach_tolerance_rad and oscillation_crossings_per_s must be positive, settle_s >= 0".into()));
+            }
+        }
         let fit = identify::fit();
         let machine = MachineSettings {
             theta_min: lo,
@@ -439,6 +459,7 @@ impl Setup {
             table_bin_rad: c.table_bin_deg.to_radians(),
             force_filter_s: c.force_filter_s,
             load_cell_filter_s: c.load_cell_filter_s,
+            step: file.step.as_ref().map(|st| [st.step_rad, st.at_s]),
         };
         Ok(Self {
             control_steps_per_sample: per_sample.round() as u64,

@@ -118,6 +118,9 @@ pub struct ControllerSettings {
     pub force_filter_s: f64,
     /// Low-pass time constant of the load cells in the pulleys' feed-forward, s.
     pub load_cell_filter_s: f64,
+    /// A step test instead of the exercise: pulley 1's reference steps by the first (rad) at
+    /// the second (s); pulley 2 and the elevators hold.
+    pub step: Option<[f64; 2]>,
 }
 
 /// The controller's memory.
@@ -126,6 +129,7 @@ pub struct Controller {
     machine: Machine,
     calculator: ForceCalculator,
     psi_ref: [f64; 2],
+    psi0: [f64; 2],
     previous: Option<Previous>,
     disturbance: [f64; 2],
     angle_filtered: Option<f64>,
@@ -159,6 +163,7 @@ impl Controller {
             ),
             s,
             psi_ref: psi0,
+            psi0,
             previous: None,
             disturbance: [0.0; 2],
             angle_filtered: None,
@@ -206,8 +211,23 @@ impl crate::cosim::Controller for Controller {
         let force = self
             .calculator
             .step(sn.t_s, dt, theta, sn.load_cell_n, alpha);
-        // 2. The state machine.
-        let out = self.machine.step(dt, theta, force);
+        // 2. The state machine (held in its first state by a step test).
+        let mut out = self
+            .machine
+            .step(dt, theta, if s.step.is_some() { None } else { force });
+        if let Some([step, at]) = s.step {
+            out = machine::Output {
+                state: self.machine.state(),
+                limb_rate: 0.0,
+                impedance: Impedance::High,
+                impulse: false,
+                transition: None,
+            };
+            self.psi_ref = [
+                self.psi0[0] + if sn.t_s >= at { step } else { 0.0 },
+                self.psi0[1],
+            ];
+        }
         if out.transition.is_some() {
             self.psi_ref = sn.pulley_rad;
         }
@@ -222,13 +242,15 @@ impl crate::cosim::Controller for Controller {
             0.8 * exercise_rate,
         );
         let mut ref_rate = [0.0; 2];
-        for (i, r) in ref_rate.iter_mut().enumerate() {
-            *r = g.pulley_rate(i, theta, h[i], out.limb_rate)
-                + g.compensation_rate(i, theta, h[i], h_rate[i]);
-        }
-        ref_rate[1] += tension_rate;
-        for i in 0..2 {
-            self.psi_ref[i] += ref_rate[i] * dt;
+        if s.step.is_none() {
+            for (i, r) in ref_rate.iter_mut().enumerate() {
+                *r = g.pulley_rate(i, theta, h[i], out.limb_rate)
+                    + g.compensation_rate(i, theta, h[i], h_rate[i]);
+            }
+            ref_rate[1] += tension_rate;
+            for i in 0..2 {
+                self.psi_ref[i] += ref_rate[i] * dt;
+            }
         }
         // 4.-5. Impedance control with the load-cell feed-forward (low-passed: cancelling a
         // stiff cable's pull with a sample's delay at full bandwidth sets the pulley ringing at
@@ -285,8 +307,12 @@ impl crate::cosim::Controller for Controller {
             saturated[i] = want < lo || want > hi;
             elevator_error[i] = elevator_ref[i] - h[i];
             let e_rate = prev.map_or(0.0, |p| (elevator_error[i] - p.elevator_error_m[i]) / dt);
-            elevator_rate[i] = (s.elevator_pd[0] * elevator_error[i] + s.elevator_pd[1] * e_rate)
-                .clamp(-s.elevator_rate_max_mps, s.elevator_rate_max_mps);
+            elevator_rate[i] = if s.step.is_some() {
+                0.0
+            } else {
+                (s.elevator_pd[0] * elevator_error[i] + s.elevator_pd[1] * e_rate)
+                    .clamp(-s.elevator_rate_max_mps, s.elevator_rate_max_mps)
+            };
         }
         self.previous = Some(Previous {
             psi: sn.pulley_rad,
