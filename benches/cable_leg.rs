@@ -126,7 +126,8 @@ fn benches(c: &mut Criterion) {
     for (name, s) in bundled(|n| !n.starts_with("validate_")) {
         let prepared = rehabsim::robots::prepare(&s).expect("prepares");
         let mut group = c.benchmark_group(name);
-        group.sample_size(20);
+        // ROMRES's whole exercises are 330 s simulated (about 2 s each): fewer samples.
+        group.sample_size(if s.meta.duration_s > 60.0 { 10 } else { 20 });
         // Each iteration as in a fresh process: nothing kept from the previous one (an
         // active-assistive run would otherwise replay its passive reference).
         group.bench_function("simulate", |b| {

@@ -67,16 +67,6 @@ fn improved_controller_meets_the_papers_active_assistive_figures() {
     assert!((0.15..0.6).contains(&share), "patient share {share}");
 }
 
-/// A torque series of a run's trace, by its CSV column.
-fn series<'a>(o: &'a RunOutput, csv: &str) -> &'a [f64] {
-    &o.trace
-        .series
-        .iter()
-        .find(|s| s.csv_name == csv)
-        .unwrap_or_else(|| panic!("no series {csv}"))
-        .values
-}
-
 #[test]
 fn the_torque_estimate_recovers_the_bodys_torques_from_meters_that_read_the_engine() {
     // Eq. (18) from the torque meters of Eq. (17), which read the engine's motion: one control
@@ -86,9 +76,9 @@ fn the_torque_estimate_recovers_the_bodys_torques_from_meters_that_read_the_engi
     // model's algebra.
     let o = run("cable_leg_active_assistive", &[], true);
     for joint in ["hip", "knee"] {
-        let est = series(&o, &format!("estimate_{joint}_nm"));
-        let patient = series(&o, &format!("patient_{joint}_nm"));
-        let resistive = series(&o, &format!("resistive_{joint}_nm"));
+        let est = common::series(&o, &format!("estimate_{joint}_nm"));
+        let patient = common::series(&o, &format!("patient_{joint}_nm"));
+        let resistive = common::series(&o, &format!("resistive_{joint}_nm"));
         let rms = |v: &mut dyn Iterator<Item = f64>| {
             let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
             (s / n as f64).sqrt()
@@ -108,10 +98,10 @@ fn the_torque_estimate_recovers_the_bodys_torques_from_meters_that_read_the_engi
     // In passive mode the patient applies nothing, and τ̂ sees only what the engine does beyond
     // the model: small against the cable torques.
     let p = run("cable_leg_passive", &["scenario.duration_s=4"], true);
-    let est = series(&p, "estimate_hip_nm");
-    let cables = series(&p, "cables_hip_nm");
+    let est = common::series(&p, "estimate_hip_nm");
+    let cables = common::series(&p, "cables_hip_nm");
     let peak = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    assert_eq!(peak(series(&p, "patient_hip_nm")), 0.0);
+    assert_eq!(peak(common::series(&p, "patient_hip_nm")), 0.0);
     assert!(
         peak(&est[1..]) < 0.01 * peak(cables),
         "{} vs {}",

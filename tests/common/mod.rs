@@ -38,3 +38,13 @@ pub fn leg_urdf_gravity_only() -> String {
         .collect::<Vec<_>>()
         .join("\n")
 }
+
+/// A series of a run's trace, by its CSV column.
+pub fn series<'a>(o: &'a rehabsim::robots::RunOutput, csv: &str) -> &'a [f64] {
+    &o.trace
+        .series
+        .iter()
+        .find(|s| s.csv_name == csv)
+        .unwrap_or_else(|| panic!("no series {csv}"))
+        .values
+}

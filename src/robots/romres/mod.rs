@@ -11,6 +11,11 @@
 //!   controller port;
 //! - [`setup`], [`run`]: the scenario checked, and the plant on the shared loop;
 //! - [`metrics`], [`recording`], [`validate`].
+//!
+//! Most loops here run over the two sides (pulley, cable, elevator, load cell `i`) and index
+//! several parallel arrays by side, hence the allowance below.
+
+#![allow(clippy::needless_range_loop)]
 
 pub mod config;
 pub mod controller;

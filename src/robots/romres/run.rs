@@ -246,7 +246,7 @@ impl Plant for RomresPlant<'_> {
                     ),
                 );
             }
-            if at.k % self.setup.control_steps_per_sample == 0 {
+            if at.k.is_multiple_of(self.setup.control_steps_per_sample) {
                 let centre = |i: usize| world.frame_position(p.pulley_centre[i]);
                 rec.sample(
                     trace,
@@ -424,7 +424,7 @@ impl RomresPlant<'_> {
         // The rig's energy (every body's motion and height) is checked against the book every
         // few steps: the work is summed every step.
         self.book_steps += 1;
-        if self.book_steps % BOOK_EVERY == 0 {
+        if self.book_steps.is_multiple_of(BOOK_EVERY) {
             let e = self.energy(world);
             let book = self.acc.energy_mut();
             let residual = e - book.start_j.unwrap_or(e) - book.input_j + book.dissipated_j;

@@ -14,7 +14,7 @@
 //! the engine, a steep tanh in the model, which differ only where a pulley reverses). The limb near
 //! vertical is an inverted pendulum in open loop (errors grow as e^{5.8 t} for the dummy), so a
 //! replay lasts seconds, not the exercise. The printed checks cover Eq. (7)'s entries against
-//! the engine, and the kinematic Eqs. (21) and (25)–(26) against the engine's wound cables.
+//! the engine, and the kinematic Eqs. (17)–(21) and (25)–(26) against the engine's wound cables.
 
 use super::geometry::WIND;
 use super::run::RecordedLoads;
@@ -347,8 +347,8 @@ fn analytic_model(setup: &Setup) -> RomresModel {
     }
 }
 
-/// Eq. (21), the point-pulley compensation, and Eqs. (25)–(26) as printed and as derived,
-/// against the engine's wound cables, at angles over the range.
+/// Eqs. (17)–(21), the pulley references with the point-pulley compensation, and Eqs. (25)–(26)
+/// as printed and as derived, against the engine's wound cables, at angles over the range.
 fn kinematic_checks(setup: &Setup) -> Result<Vec<Mismatch>> {
     let g = setup.geometry;
     let p = setup.parts;
@@ -361,14 +361,17 @@ fn kinematic_checks(setup: &Setup) -> Result<Vec<Mismatch>> {
         })
         .collect();
     let mut comp = [0.0f64; 2];
+    let mut references = [0.0f64; 2];
     let mut printed_h = [0.0f64; 2];
     let mut derived_h = [0.0f64; 2];
     for &th in &thetas {
         for i in 0..2 {
             let h = g.perpendicular_height(i, th);
-            let length_at = |world: &mut World, h: f64| -> Result<(f64, [f64; 2])> {
+            // The engine's wound cable i at limb angle t and elevator height h: its length and
+            // direction.
+            let cable_at = |world: &mut World, t: f64, h: f64| -> Result<(f64, [f64; 2])> {
                 let mut q = q0.clone();
-                q[p.limb] = th;
+                q[p.limb] = t;
                 q[p.elevator[i]] = h;
                 world.set_state(&q, &qd0)?;
                 let c = ElasticCable::wound(
@@ -385,16 +388,32 @@ fn kinematic_checks(setup: &Setup) -> Result<Vec<Mismatch>> {
             };
             // (21): the pay-out per metre of lift that keeps the limb still.
             let e = 1e-5;
-            let (up, _) = length_at(&mut world, h + e)?;
-            let (down, _) = length_at(&mut world, h - e)?;
+            let (up, _) = cable_at(&mut world, th, h + e)?;
+            let (down, _) = cable_at(&mut world, th, h - e)?;
             let engine = -(up - down) / (2.0 * e) / (WIND[i] * g.pulley_radius_m[i]);
             let model = g.compensation_rate(i, th, h, 1.0);
             comp[i] = comp[i].max((model - engine).abs() / engine.abs().max(1e-9));
+            // (17)-(20): a pulley that follows ψ̇_ref = ψ̇_sm + ψ̇_comp while its elevator
+            // follows the perpendicular height turns the engine's limb at the state machine's
+            // rate W: the engine's cable length rate ℓ_θ θ̇ + ℓ_H Ḣ equals the pay-out
+            // −w r ψ̇_ref only at θ̇ = W. (19)'s tension term is zero at the reference tension.
+            let w_rate = ex.speed_deg_per_s.to_radians();
+            let h_rate = (g.perpendicular_height(i, th + e) - g.perpendicular_height(i, th - e))
+                / (2.0 * e)
+                * w_rate;
+            let psi_ref_rate =
+                g.pulley_rate(i, th, h, w_rate) + g.compensation_rate(i, th, h, h_rate);
+            let l_h = (up - down) / (2.0 * e);
+            let l_theta = (cable_at(&mut world, th + e, h)?.0 - cable_at(&mut world, th - e, h)?.0)
+                / (2.0 * e);
+            let limb_rate =
+                (-WIND[i] * g.pulley_radius_m[i] * psi_ref_rate - l_h * h_rate) / l_theta;
+            references[i] = references[i].max((limb_rate - w_rate).abs() / w_rate);
             // (25)-(26): the height at which the engine's cable leaves the splint along the
             // limb's normal, by bisection on its direction.
             let n = [-th.sin(), th.cos()];
             let across = |world: &mut World, h: f64| -> Result<f64> {
-                let (_, u) = length_at(world, h)?;
+                let (_, u) = cable_at(world, th, h)?;
                 // Component of the cable along the limb (zero when perpendicular).
                 Ok(-(u[0] * n[1] - u[1] * n[0]) * if i == 0 { -1.0 } else { 1.0 })
             };
@@ -419,6 +438,14 @@ fn kinematic_checks(setup: &Setup) -> Result<Vec<Mismatch>> {
     }
     let mut out = Vec::new();
     for i in 0..2 {
+        out.push(Mismatch {
+            equation: format!("({})-({})", 17 + 2 * i, 18 + 2 * i),
+            entry: format!(
+                "pulley {} following its reference (with (21)), elevator following the perpendicular: the engine's limb rate vs the state machine's W",
+                i + 1
+            ),
+            max_rel_error: references[i],
+        });
         out.push(Mismatch {
             equation: "(21)".into(),
             entry: format!(

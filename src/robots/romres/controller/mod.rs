@@ -14,8 +14,8 @@
 //!    Jacobian (3), the elevator compensation (21) from the elevators' measured rates, and on
 //!    pulley 2 the cable-tension PD (section 4.2) on load cell 2, saturated at ±0.8 of the
 //!    exercise's pulley speed;
-//! 4. the pulley impedance controller (Eq. 16): τ = w T_LC r + (I/M_d)(F_p r − D_d ė − K_d e)
-//!    + d̂, e = ψ − ψ_ref. The printed (16) follows from (9) and (10) if the load on the pulley
+//! 4. the pulley impedance controller (Eq. 16): τ = w T_LC r + d̂ + (I/M_d)(F_p r − D_d ė −
+//!    K_d e), e = ψ − ψ_ref. The printed (16) follows from (9) and (10) if the load on the pulley
 //!    is the patient's force alone; the cable also carries the pre-tension and the limb's
 //!    weight, which its load cell measures: that is the feed-forward term (w = +1 on pulley 1,
 //!    whose cable pulls it to pay out against winding, −1 on pulley 2). With it the pulley
@@ -211,18 +211,19 @@ impl crate::cosim::Controller for Controller {
         let force = self
             .calculator
             .step(sn.t_s, dt, theta, sn.load_cell_n, alpha);
-        // 2. The state machine (held in its first state by a step test).
-        let mut out = self
-            .machine
-            .step(dt, theta, if s.step.is_some() { None } else { force });
-        if let Some([step, at]) = s.step {
-            out = machine::Output {
+        // 2. The state machine (held in its first state by a step test, whose pulley 1
+        // reference steps and whose pulley 2 holds).
+        let out = match s.step {
+            None => self.machine.step(dt, theta, force),
+            Some(_) => machine::Output {
                 state: self.machine.state(),
                 limb_rate: 0.0,
                 impedance: Impedance::High,
                 impulse: false,
                 transition: None,
-            };
+            },
+        };
+        if let Some([step, at]) = s.step {
             self.psi_ref = [
                 self.psi0[0] + if sn.t_s >= at { step } else { 0.0 },
                 self.psi0[1],
