@@ -30,8 +30,11 @@ pub enum Command {
     /// Run several scenarios, or variants of one (each `--set` is a variant), side by side.
     Compare(CompareArgs),
     /// Run the Cartesian product of parameter grids in parallel; write results, a summary and
-    /// plots.
+    /// plots. With `--shard K/N`, run one shard of the grid and write its file for
+    /// `sweep-merge`.
     Sweep(SweepArgs),
+    /// Merge the shard files of a sharded sweep into the outputs of an unsharded one.
+    SweepMerge(MergeArgs),
 }
 
 /// Arguments of `compare`.
@@ -66,10 +69,43 @@ pub struct SweepArgs {
     /// Output folder (created): results.csv, summary.md, PNG plots.
     #[arg(long)]
     pub out: PathBuf,
-    /// Metric that ranks the runs, lower is better (default: the first `ss_max_abs_err_*`).
+    /// Ranking, recording and parallelism.
+    #[command(flatten)]
+    pub outputs: SweepOutputArgs,
+    /// Run one shard of the grid: `K/N` (K from 0; every N-th cell from the K-th), or `env`
+    /// (the batch array task: `SLURM_ARRAY_TASK_ID`/`SLURM_ARRAY_TASK_COUNT`, or
+    /// `JOB_COMPLETION_INDEX` with `--shard-count`). Writes `<out>/shard-K-of-N.json`.
+    #[arg(long, value_name = "K/N|env")]
+    pub shard: Option<String>,
+    /// N for `--shard env` where the environment does not say it (Kubernetes).
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<usize>,
+}
+
+/// Arguments of `sweep-merge`.
+#[derive(Debug, clap::Args)]
+pub struct MergeArgs {
+    /// The folder the shards wrote into (`sweep --shard K/N --out DIR`).
+    pub dir: PathBuf,
+    /// Output folder (created): results.csv, summary.md, PNG plots, as an unsharded sweep.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Merge what is there: report done / total and write the outputs of the cells so far.
+    #[arg(long)]
+    pub partial: bool,
+    /// Ranking, recording and parallelism.
+    #[command(flatten)]
+    pub outputs: SweepOutputArgs,
+}
+
+/// What `sweep` and `sweep-merge` share.
+#[derive(Debug, clap::Args)]
+pub struct SweepOutputArgs {
+    /// Metric that ranks the runs, lower is better (default: the sweep file's, else the first
+    /// `ss_max_abs_err_*`).
     #[arg(long)]
     pub metric: Option<String>,
-    /// Record the N best runs by `--metric` into `<out>/best.rrd`.
+    /// Record the N best runs by `--metric` into `<out>/best.rrd` (simulated again).
     #[arg(long, default_value_t = 0)]
     pub rrd_best: usize,
     /// Parallel runs (default: the machine's cores).
@@ -121,6 +157,7 @@ pub fn main() -> ExitCode {
         Command::Validate(args) => validate(&args),
         Command::Compare(args) => compare(&args),
         Command::Sweep(args) => sweep(&args),
+        Command::SweepMerge(args) => sweep_merge(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -400,138 +437,106 @@ fn sweep(args: &SweepArgs) -> Result<()> {
                     .into(),
         });
     }
-    let metric_choice = args.metric.clone().or(file_metric);
+    let metric_choice = args.outputs.metric.clone().or(file_metric);
     let grid = study::sweep_grid(&grids)?;
-    let variants = study::sweep_variants(&scenario, &grid)?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::Write {
         path: args.out.clone(),
         message: e.to_string(),
     })?;
-    let pb = progress(variants.len(), "sweep");
-    let results = study::run_all(&variants, false, jobs(args.jobs), &|| pb.inc(1));
-    pb.finish_and_clear();
-    // One failed run is a row; all of them failing is a mistake in the sweep itself (a key
-    // that does not exist, a bad value): say so once.
-    if let Some(Err(first)) = results.first().map(|r| &r.output) {
-        if results.iter().all(|r| r.output.is_err()) {
-            return Err(Error::Simulation(format!(
-                "every run of the sweep failed; the first: {first}"
-            )));
-        }
-    }
-    let keys = study::metric_keys(&results);
-    let metric = match &metric_choice {
-        Some(m) if keys.contains(m) => m.clone(),
-        Some(m) => {
-            return Err(Error::Scenario {
-                file: "--metric".into(),
-                message: format!(
-                    "'{m}' is not a metric of these runs; they have: {}",
-                    keys.join(", ")
-                ),
-            })
-        }
-        None => keys
-            .iter()
-            .find(|k| k.starts_with("ss_max_abs_err"))
-            .or(keys.first())
-            .cloned()
-            .unwrap_or_default(),
-    };
-    AtomicFile::new(&args.out.join("results.csv"))?
-        .write_all(study::sweep_csv(&results).as_bytes())?;
-    let summary = study::sweep_summary(&results, &metric);
-    AtomicFile::new(&args.out.join("summary.md"))?.write_all(summary.as_bytes())?;
-    let axes = study::sweep_axes(&grids)?;
-    let value_of = |r: &study::RunResult, key: &str| -> Option<f64> {
-        r.output
-            .as_ref()
-            .ok()
-            .and_then(|o| study::number(&o.metrics, key))
-    };
-    let text_of = |r: &study::RunResult, key: &str| -> Option<String> {
-        r.output
-            .as_ref()
-            .ok()
-            .and_then(|o| o.metrics.get_text(key).map(str::to_string))
-    };
-    // One PNG per metric that varies, drawn in parallel: a heat map of a number, a category
-    // map of a text (a classification) over two axes.
-    let draw = |key: &String| -> Result<bool> {
-        let texts: Vec<String> = results.iter().filter_map(|r| text_of(r, key)).collect();
-        if let ([(kx, xs), (ky, ys)], Some(first)) = (axes.as_slice(), texts.first()) {
-            if texts.iter().all(|t| t == first) {
-                return Ok(false);
-            }
-            let z: Vec<Vec<Option<String>>> = (0..xs.len())
-                .map(|i| {
-                    (0..ys.len())
-                        .map(|j| text_of(&results[i * ys.len() + j], key))
-                        .collect()
-                })
-                .collect();
-            let file = args.out.join(format!("{key}.png"));
-            crate::plot::category_map(&file, key, (kx, xs), (ky, ys), &z)?;
-            return Ok(true);
-        }
-        let vals: Vec<f64> = results.iter().filter_map(|r| value_of(r, key)).collect();
-        let varies = vals
-            .iter()
-            .any(|v| (v - vals[0]).abs() > 1e-12 * v.abs().max(1.0));
-        if vals.is_empty() || !varies {
-            return Ok(false);
-        }
-        let file = args.out.join(format!("{key}.png"));
-        match axes.as_slice() {
-            [(k, xs)] => {
-                let y: Vec<Option<f64>> = results.iter().map(|r| value_of(r, key)).collect();
-                crate::plot::line_plot(&file, key, k, xs, &y, key)?;
-                Ok(true)
-            }
-            [(kx, xs), (ky, ys)] => {
-                let z: Vec<Vec<Option<f64>>> = (0..xs.len())
-                    .map(|i| {
-                        (0..ys.len())
-                            .map(|j| value_of(&results[i * ys.len() + j], key))
-                            .collect()
-                    })
-                    .collect();
-                crate::plot::heat_map(&file, key, kx, xs, ky, ys, &z)?;
-                Ok(true)
-            }
-            _ => Ok(false),
-        }
-    };
-    let drawn: Vec<bool> = study::in_pool(jobs(args.jobs), || {
-        use rayon::prelude::*;
-        keys.par_iter().map(draw).collect::<Result<_>>()
-    })?;
-    let plots = drawn.iter().filter(|&&d| d).count();
-    emit(&summary);
-    emit(&format!(
-        "wrote {}/results.csv, summary.md and {plots} plots\n",
-        args.out.display()
-    ));
-    if args.rrd_best > 0 {
-        let mut ranked: Vec<(usize, f64)> = results
-            .iter()
-            .enumerate()
-            .filter_map(|(i, r)| value_of(r, &metric).map(|v| (i, v)))
-            .collect();
-        ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
-        let best: Vec<study::Variant> = ranked
-            .iter()
-            .take(args.rrd_best)
-            .map(|(i, _)| variants[*i].clone())
-            .collect();
-        let rerun = study::run_all(&best, true, jobs(args.jobs), &|| {});
-        let path = args.out.join("best.rrd");
-        study::write_comparison_rrd(&rerun, "rehabsim/sweep", &path)?;
+    if let Some(spec) = &args.shard {
+        let shard = crate::sweep::Shard::parse(spec, args.shard_count)?;
+        let sweep_file = (scenario != args.scenario).then_some(args.scenario.as_path());
+        let id = crate::sweep::SweepIdentity {
+            grid: grids.clone(),
+            scenario: scenario.clone(),
+            sweep_file: sweep_file.map(Path::to_path_buf),
+            scenario_hash: crate::sweep::scenario_hash(&scenario, sweep_file)?,
+            build: crate::sweep::build_id(),
+            cells: grid.len(),
+        };
+        let cells = shard.cells(grid.len());
+        let mine: Vec<Vec<(String, String)>> = cells.iter().map(|c| grid[*c].clone()).collect();
+        let variants = study::sweep_variants(&scenario, &mine)?;
+        let pb = progress(
+            variants.len(),
+            &format!("shard {}/{}", shard.index, shard.count),
+        );
+        let results = study::run_all(&variants, false, jobs(args.outputs.jobs), &|| pb.inc(1));
+        pb.finish_and_clear();
+        let path = crate::sweep::write_shard(&args.out, shard, &id, &cells, &results)?;
+        let failed = results.iter().filter(|r| r.output.is_err()).count();
         emit(&format!(
-            "recording of the {} best: {}\n",
-            best.len(),
+            "shard {}/{}: {} of {} cells ({failed} failed), wrote {}\n",
+            shard.index,
+            shard.count,
+            cells.len(),
+            grid.len(),
             path.display()
         ));
+        return Ok(());
     }
-    Ok(())
+    let variants = study::sweep_variants(&scenario, &grid)?;
+    let pb = progress(variants.len(), "sweep");
+    let results = study::run_all(&variants, false, jobs(args.outputs.jobs), &|| pb.inc(1));
+    pb.finish_and_clear();
+    let cells: Vec<Option<study::RunResult>> = results.into_iter().map(Some).collect();
+    crate::sweep::write_outputs(
+        &cells,
+        &|rows: &[usize]| Ok(rows.iter().map(|i| variants[*i].clone()).collect()),
+        &crate::sweep::Outputs {
+            out: &args.out,
+            grids: &grids,
+            metric: metric_choice,
+            rrd_best: args.outputs.rrd_best,
+            jobs: jobs(args.outputs.jobs),
+        },
+        &emit,
+    )
+}
+
+fn sweep_merge(args: &MergeArgs) -> Result<()> {
+    use crate::study;
+    let merged = crate::sweep::merge(&args.dir, args.partial)?;
+    let id = &merged.identity;
+    let grid = study::sweep_grid(&id.grid)?;
+    let done: Vec<usize> = (0..merged.results.len())
+        .filter(|&c| merged.results[c].is_some())
+        .collect();
+    emit(&format!(
+        "{} shard files: {} of {} cells done\n",
+        merged.shards.len(),
+        done.len(),
+        grid.len()
+    ));
+    if done.is_empty() {
+        return Ok(());
+    }
+    // The sweep file's ranking metric, when the sweep came from one and it is still there.
+    let file_metric = match &id.sweep_file {
+        Some(f) => study::read_sweep_file(f)
+            .ok()
+            .flatten()
+            .and_then(|(_, _, m)| m),
+        None => None,
+    };
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::Write {
+        path: args.out.clone(),
+        message: e.to_string(),
+    })?;
+    crate::sweep::write_outputs(
+        &merged.results,
+        &|rows: &[usize]| {
+            let cells: Vec<Vec<(String, String)>> =
+                rows.iter().map(|r| grid[done[*r]].clone()).collect();
+            study::sweep_variants(&id.scenario, &cells)
+        },
+        &crate::sweep::Outputs {
+            out: &args.out,
+            grids: &id.grid,
+            metric: args.outputs.metric.clone().or(file_metric),
+            rrd_best: args.outputs.rrd_best,
+            jobs: jobs(args.outputs.jobs),
+        },
+        &emit,
+    )
 }

@@ -32,6 +32,7 @@ pub mod record;
 pub mod robots;
 pub mod scenario;
 pub mod study;
+pub mod sweep;
 pub mod trace;
 pub mod validate;
 

@@ -1,0 +1,637 @@
+//! Sweeps beyond one process: the outputs every sweep writes (from its runs' results, however
+//! they were run), and sharding: `sweep --shard K/N` runs every N-th cell of the grid from the
+//! K-th (interleaved, so that shards take about equal time whatever the grid's order) and
+//! writes its results with their cell indices into `<out>/shard-K-of-N.json`; `sweep-merge`
+//! checks that the shards of a directory cover every cell exactly once, ran the same grid,
+//! the same scenario (by content hash) and the same build, and writes the same outputs as an
+//! unsharded sweep.
+//!
+//! # The shard file (`rehabsim-sweep-shard/1`, JSON)
+//! `format`, `shard` (K), `shards` (N), `cells` (the grid's size), `grid` (the `KEY=V1,V2`
+//! axes in order), `scenario` (the path given), `scenario_fnv1a64` (of the scenario file's
+//! bytes, and of the sweep file's when one was given), `build` (rehabsim's version and the
+//! fingerprint of its sources, see `build.rs`), and `rows`: one per cell `{cell, name, overrides,
+//! sim_time_s, physics_steps, error | metrics}`. Metrics keep their order; every number is
+//! stored as the 16 hex digits of its IEEE-754 bits, so that a merge reproduces the unsharded
+//! sweep's figures bit for bit.
+
+use crate::error::{Error, Result};
+use crate::metrics::{MetricValue, Metrics};
+use crate::record::AtomicFile;
+use crate::robots::RunOutput;
+use crate::study::{self, RunResult, Variant};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
+
+/// Where and how a sweep's outputs are written.
+pub struct Outputs<'a> {
+    /// Output folder.
+    pub out: &'a Path,
+    /// The grid's axes (`KEY=V1,V2,...`), in order.
+    pub grids: &'a [String],
+    /// The ranking metric asked for (else the first `ss_max_abs_err_*`, else the first).
+    pub metric: Option<String>,
+    /// Record the N best runs into `best.rrd`.
+    pub rrd_best: usize,
+    /// Parallel jobs for the plots and the best runs' recording.
+    pub jobs: usize,
+}
+
+/// The variants of the given result rows, for recording the best runs again.
+pub type VariantsOf<'a> = &'a dyn Fn(&[usize]) -> Result<Vec<Variant>>;
+
+/// Writes `results.csv`, `summary.md`, a PNG per varying metric and the optional `best.rrd`
+/// from a sweep's results, one per cell of the grid in its order (`None`: not run yet, in a
+/// partial merge; the plots leave it blank). `variants` gives the variants of rows of the
+/// results that are there, for the recording. The summary goes through `emit`.
+pub fn write_outputs(
+    cells: &[Option<RunResult>],
+    variants: VariantsOf,
+    o: &Outputs,
+    emit: &dyn Fn(&str),
+) -> Result<()> {
+    let results: Vec<RunResult> = cells.iter().flatten().cloned().collect();
+    let results = results.as_slice();
+    let grids = o.grids;
+    // One failed run is a row; all of them failing is a mistake in the sweep itself (a key
+    // that does not exist, a bad value): say so once.
+    if let Some(Err(first)) = results.first().map(|r| &r.output) {
+        if results.iter().all(|r| r.output.is_err()) {
+            return Err(Error::Simulation(format!(
+                "every run of the sweep failed; the first: {first}"
+            )));
+        }
+    }
+    let keys = study::metric_keys(results);
+    let metric = match &o.metric {
+        Some(m) if keys.contains(m) => m.clone(),
+        Some(m) => {
+            return Err(Error::Scenario {
+                file: "--metric".into(),
+                message: format!(
+                    "'{m}' is not a metric of these runs; they have: {}",
+                    keys.join(", ")
+                ),
+            })
+        }
+        None => keys
+            .iter()
+            .find(|k| k.starts_with("ss_max_abs_err"))
+            .or(keys.first())
+            .cloned()
+            .unwrap_or_default(),
+    };
+    AtomicFile::new(&o.out.join("results.csv"))?.write_all(study::sweep_csv(results).as_bytes())?;
+    let summary = study::sweep_summary(results, &metric);
+    AtomicFile::new(&o.out.join("summary.md"))?.write_all(summary.as_bytes())?;
+    let axes = study::sweep_axes(grids)?;
+    let value_of = |r: &study::RunResult, key: &str| -> Option<f64> {
+        r.output
+            .as_ref()
+            .ok()
+            .and_then(|o| study::number(&o.metrics, key))
+    };
+    let text_of = |r: &study::RunResult, key: &str| -> Option<String> {
+        r.output
+            .as_ref()
+            .ok()
+            .and_then(|o| o.metrics.get_text(key).map(str::to_string))
+    };
+    // One PNG per metric that varies, drawn in parallel: a heat map of a number, a category
+    // map of a text (a classification) over two axes.
+    let draw = |key: &String| -> Result<bool> {
+        let texts: Vec<String> = results.iter().filter_map(|r| text_of(r, key)).collect();
+        if let ([(kx, xs), (ky, ys)], Some(first)) = (axes.as_slice(), texts.first()) {
+            if texts.iter().all(|t| t == first) {
+                return Ok(false);
+            }
+            let z = columns(cells, xs.len(), ys.len(), |r| text_of(r, key));
+            let file = o.out.join(format!("{key}.png"));
+            crate::plot::category_map(&file, key, (kx, xs), (ky, ys), &z)?;
+            return Ok(true);
+        }
+        let vals: Vec<f64> = results.iter().filter_map(|r| value_of(r, key)).collect();
+        let varies = vals
+            .iter()
+            .any(|v| (v - vals[0]).abs() > 1e-12 * v.abs().max(1.0));
+        if vals.is_empty() || !varies {
+            return Ok(false);
+        }
+        let file = o.out.join(format!("{key}.png"));
+        match axes.as_slice() {
+            [(k, xs)] => {
+                let y: Vec<Option<f64>> = cells
+                    .iter()
+                    .map(|r| r.as_ref().and_then(|r| value_of(r, key)))
+                    .collect();
+                crate::plot::line_plot(&file, key, k, xs, &y, key)?;
+                Ok(true)
+            }
+            [(kx, xs), (ky, ys)] => {
+                let z = columns(cells, xs.len(), ys.len(), |r| value_of(r, key));
+                crate::plot::heat_map(&file, key, kx, xs, ky, ys, &z)?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
+    };
+    let drawn: Vec<bool> = study::in_pool(o.jobs, || {
+        use rayon::prelude::*;
+        keys.par_iter().map(draw).collect::<Result<_>>()
+    })?;
+    let plots = drawn.iter().filter(|&&d| d).count();
+    emit(&summary);
+    emit(&format!(
+        "wrote {}/results.csv, summary.md and {plots} plots\n",
+        o.out.display()
+    ));
+    if o.rrd_best > 0 {
+        let mut ranked: Vec<(usize, f64)> = results
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| value_of(r, &metric).map(|v| (i, v)))
+            .collect();
+        ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+        let rows: Vec<usize> = ranked.iter().take(o.rrd_best).map(|(i, _)| *i).collect();
+        let best = variants(&rows)?;
+        let rerun = study::run_all(&best, true, o.jobs, &|| {});
+        let path = o.out.join("best.rrd");
+        study::write_comparison_rrd(&rerun, "rehabsim/sweep", &path)?;
+        emit(&format!(
+            "recording of the {} best: {}\n",
+            best.len(),
+            path.display()
+        ));
+    }
+    Ok(())
+}
+
+/// A two-axis grid's cells (`nx` × `ny`, the second axis fastest) as columns of `f`'s values,
+/// `None` where a cell has no result.
+fn columns<T>(
+    cells: &[Option<RunResult>],
+    nx: usize,
+    ny: usize,
+    f: impl Fn(&RunResult) -> Option<T>,
+) -> Vec<Vec<Option<T>>> {
+    (0..nx)
+        .map(|i| {
+            (0..ny)
+                .map(|j| cells.get(i * ny + j).and_then(|r| r.as_ref()).and_then(&f))
+                .collect()
+        })
+        .collect()
+}
+
+/// Which part of a grid one process runs: cells `index`, `index + count`, `index + 2 count`...
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// K, from 0.
+    pub index: usize,
+    /// N, at least 1.
+    pub count: usize,
+}
+
+impl Shard {
+    /// `K/N` (K from 0, below N), or `env`: the array task of a batch scheduler, from
+    /// `SLURM_ARRAY_TASK_ID` and `SLURM_ARRAY_TASK_COUNT` (less `SLURM_ARRAY_TASK_MIN`, for
+    /// arrays that start at 1), else Kubernetes' `JOB_COMPLETION_INDEX` with `count`
+    /// (`--shard-count`).
+    pub fn parse(spec: &str, count: Option<usize>) -> Result<Shard> {
+        let bad = |message: String| Error::Scenario {
+            file: "--shard".into(),
+            message,
+        };
+        if spec == "env" {
+            return Self::from_env(&|k| std::env::var(k).ok(), count).map_err(bad);
+        }
+        let (k, n) = spec
+            .split_once('/')
+            .ok_or_else(|| bad(format!("'{spec}': expected K/N (K from 0 to N-1) or 'env'")))?;
+        let parse = |x: &str, what: &str| {
+            x.trim()
+                .parse::<usize>()
+                .map_err(|_| bad(format!("'{spec}': {what} '{x}' is not a whole number")))
+        };
+        Self::new(parse(k, "K")?, parse(n, "N")?).map_err(bad)
+    }
+
+    fn new(index: usize, count: usize) -> std::result::Result<Shard, String> {
+        if count == 0 {
+            return Err(format!("{index}/{count}: N must be at least 1"));
+        }
+        if index >= count {
+            return Err(format!(
+                "{index}/{count}: K counts from 0 and must be below N (the last shard of {count} is {}/{count})",
+                count - 1
+            ));
+        }
+        Ok(Shard { index, count })
+    }
+
+    /// The shard of the scheduler's environment (`var` reads a variable).
+    pub fn from_env(
+        var: &dyn Fn(&str) -> Option<String>,
+        count: Option<usize>,
+    ) -> std::result::Result<Shard, String> {
+        let num = |k: &str| -> std::result::Result<Option<usize>, String> {
+            var(k)
+                .map(|v| {
+                    v.trim()
+                        .parse::<usize>()
+                        .map_err(|_| format!("{k}='{v}' is not a whole number"))
+                })
+                .transpose()
+        };
+        if let Some(id) = num("SLURM_ARRAY_TASK_ID")? {
+            let min = num("SLURM_ARRAY_TASK_MIN")?.unwrap_or(0);
+            let n = match (num("SLURM_ARRAY_TASK_COUNT")?, count) {
+                (_, Some(n)) | (Some(n), None) => n,
+                (None, None) => return Err(
+                    "SLURM_ARRAY_TASK_ID is set but not SLURM_ARRAY_TASK_COUNT: give --shard-count"
+                        .into(),
+                ),
+            };
+            let k = id.checked_sub(min).ok_or_else(|| {
+                format!("SLURM_ARRAY_TASK_ID={id} is below SLURM_ARRAY_TASK_MIN={min}")
+            })?;
+            return Self::new(k, n);
+        }
+        if let Some(k) = num("JOB_COMPLETION_INDEX")? {
+            let n = count.ok_or(
+                "JOB_COMPLETION_INDEX is set: give the job's completions as --shard-count",
+            )?;
+            return Self::new(k, n);
+        }
+        Err("--shard env: neither SLURM_ARRAY_TASK_ID nor JOB_COMPLETION_INDEX is set".into())
+    }
+
+    /// The grid cells (indices in the grid's order) this shard runs.
+    pub fn cells(&self, total: usize) -> Vec<usize> {
+        (self.index..total).step_by(self.count).collect()
+    }
+
+    /// Its file in the output folder.
+    pub fn file_name(&self) -> String {
+        format!("shard-{}-of-{}.json", self.index, self.count)
+    }
+}
+
+/// FNV-1a, 64 bits, over the bytes taken eight at a time (little-endian words, the tail
+/// byte by byte): a content fingerprint, not a cryptographic hash.
+pub fn fnv1a64(bytes: &[u8]) -> u64 {
+    const PRIME: u64 = 0x0000_0100_0000_01b3;
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut words = bytes.chunks_exact(8);
+    for w in &mut words {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(w);
+        h = (h ^ u64::from_le_bytes(b)).wrapping_mul(PRIME);
+    }
+    for b in words.remainder() {
+        h = (h ^ u64::from(*b)).wrapping_mul(PRIME);
+    }
+    h
+}
+
+/// The scenario's identity: the hash of its file's bytes, and of the sweep file's when the
+/// sweep came from one.
+pub fn scenario_hash(scenario: &Path, sweep_file: Option<&Path>) -> Result<String> {
+    let read = |p: &Path| {
+        std::fs::read(p).map_err(|source| Error::Read {
+            path: p.to_path_buf(),
+            source,
+        })
+    };
+    let mut bytes = read(scenario)?;
+    if let Some(f) = sweep_file {
+        bytes.extend(read(f)?);
+    }
+    Ok(format!("{:016x}", fnv1a64(&bytes)))
+}
+
+/// This build: rehabsim's version and the fingerprint of the sources it was built from
+/// (`build.rs`: every file under `src/`, `Cargo.toml`, `Cargo.lock`, the profile and target).
+pub fn build_id() -> String {
+    format!(
+        "{} {}",
+        env!("CARGO_PKG_VERSION"),
+        env!("REHABSIM_BUILD_ID")
+    )
+}
+
+fn bits(x: f64) -> Value {
+    Value::String(format!("{:016x}", x.to_bits()))
+}
+
+fn unbits(v: &Value) -> Option<f64> {
+    u64::from_str_radix(v.as_str()?, 16)
+        .ok()
+        .map(f64::from_bits)
+}
+
+fn metrics_json(m: &Metrics) -> Value {
+    Value::Array(
+        m.0.iter()
+            .map(|(k, v)| {
+                let v = match v {
+                    MetricValue::Number(x) => json!({ "n": bits(*x) }),
+                    MetricValue::Text(t) => json!({ "t": t }),
+                    MetricValue::ByName(xs) => json!({
+                        "by": xs.iter().map(|(n, x)| json!([n, bits(*x)])).collect::<Vec<_>>()
+                    }),
+                };
+                json!([k, v])
+            })
+            .collect(),
+    )
+}
+
+fn metrics_from_json(v: &Value) -> Option<Metrics> {
+    let mut m = Metrics::default();
+    for entry in v.as_array()? {
+        let key = entry.get(0)?.as_str()?.to_string();
+        let val = entry.get(1)?;
+        let value = if let Some(n) = val.get("n") {
+            MetricValue::Number(unbits(n)?)
+        } else if let Some(t) = val.get("t") {
+            MetricValue::Text(t.as_str()?.to_string())
+        } else {
+            let by = val.get("by")?.as_array()?;
+            MetricValue::ByName(
+                by.iter()
+                    .map(|p| Some((p.get(0)?.as_str()?.to_string(), unbits(p.get(1)?)?)))
+                    .collect::<Option<Vec<_>>>()?,
+            )
+        };
+        m.0.push((key, value));
+    }
+    Some(m)
+}
+
+/// What identifies a sweep, shared by all its shards.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SweepIdentity {
+    /// The grid's axes, in order.
+    pub grid: Vec<String>,
+    /// The scenario file as given.
+    pub scenario: PathBuf,
+    /// The sweep file, when the sweep came from one.
+    pub sweep_file: Option<PathBuf>,
+    /// [`scenario_hash`].
+    pub scenario_hash: String,
+    /// [`build_id`].
+    pub build: String,
+    /// The grid's size.
+    pub cells: usize,
+}
+
+/// Writes shard `shard`'s results (`results[i]` is cell `cells[i]`) into `out`.
+pub fn write_shard(
+    out: &Path,
+    shard: Shard,
+    id: &SweepIdentity,
+    cells: &[usize],
+    results: &[RunResult],
+) -> Result<PathBuf> {
+    let rows: Vec<Value> = cells
+        .iter()
+        .zip(results)
+        .map(|(cell, r)| {
+            let mut row = json!({ "cell": cell, "name": r.name, "overrides": r.overrides });
+            match &r.output {
+                Ok(o) => {
+                    row["scenario_name"] = json!(o.scenario);
+                    row["robot"] = json!(o.robot);
+                    row["sim_time_s"] = bits(o.sim_time_s);
+                    row["physics_steps"] = json!(o.physics_steps);
+                    row["metrics"] = metrics_json(&o.metrics);
+                }
+                Err(e) => row["error"] = json!(e),
+            }
+            row
+        })
+        .collect();
+    let doc = json!({
+        "format": "rehabsim-sweep-shard/1",
+        "shard": shard.index,
+        "shards": shard.count,
+        "cells": id.cells,
+        "grid": id.grid,
+        "scenario": id.scenario.display().to_string(),
+        "sweep_file": id.sweep_file.as_ref().map(|p| p.display().to_string()),
+        "scenario_fnv1a64": id.scenario_hash,
+        "build": id.build,
+        "rows": rows,
+    });
+    let path = out.join(shard.file_name());
+    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::Write {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    AtomicFile::new(&path)?.write_all(text.as_bytes())?;
+    Ok(path)
+}
+
+/// A merged sweep: its identity, and per cell its result (`None` where no shard had it).
+pub struct Merged {
+    /// What every shard ran.
+    pub identity: SweepIdentity,
+    /// Per cell, in the grid's order.
+    pub results: Vec<Option<RunResult>>,
+    /// The shard files read.
+    pub shards: Vec<PathBuf>,
+}
+
+/// Reads every `shard-*-of-*.json` in `dir` and checks that they belong to one sweep and that
+/// no cell is in two of them. Missing cells are `None` (an error unless `partial`).
+pub fn merge(dir: &Path, partial: bool) -> Result<Merged> {
+    let list = std::fs::read_dir(dir).map_err(|source| Error::Read {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    let mut files: Vec<PathBuf> = list
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.file_name().and_then(|n| n.to_str()).is_some_and(|n| {
+                n.starts_with("shard-") && n.ends_with(".json") && !n.contains(".partial")
+            })
+        })
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(Error::Scenario {
+            file: dir.display().to_string(),
+            message: "no shard files (shard-K-of-N.json) here: run `rehabsim sweep ... --shard K/N --out` into this folder first".into(),
+        });
+    }
+    let mut identity: Option<(SweepIdentity, PathBuf)> = None;
+    let mut count = 0usize;
+    let mut results: Vec<Option<RunResult>> = Vec::new();
+    let mut owner: Vec<Option<PathBuf>> = Vec::new();
+    for f in &files {
+        let bad = |message: String| Error::Scenario {
+            file: f.display().to_string(),
+            message,
+        };
+        let text = std::fs::read_to_string(f).map_err(|source| Error::Read {
+            path: f.clone(),
+            source,
+        })?;
+        let doc: Value =
+            serde_json::from_str(&text).map_err(|e| bad(format!("not a shard file: {e}")))?;
+        if doc["format"] != "rehabsim-sweep-shard/1" {
+            return Err(bad(
+                "not a shard file: 'format' is not rehabsim-sweep-shard/1".into(),
+            ));
+        }
+        let field = |k: &str| {
+            doc[k]
+                .as_str()
+                .map(str::to_string)
+                .ok_or_else(|| bad(format!("missing '{k}'")))
+        };
+        let num = |k: &str| {
+            doc[k]
+                .as_u64()
+                .map(|x| x as usize)
+                .ok_or_else(|| bad(format!("missing '{k}'")))
+        };
+        let id = SweepIdentity {
+            grid: doc["grid"]
+                .as_array()
+                .ok_or_else(|| bad("missing 'grid'".into()))?
+                .iter()
+                .map(|g| g.as_str().unwrap_or_default().to_string())
+                .collect(),
+            scenario: PathBuf::from(field("scenario")?),
+            sweep_file: doc["sweep_file"].as_str().map(PathBuf::from),
+            scenario_hash: field("scenario_fnv1a64")?,
+            build: field("build")?,
+            cells: num("cells")?,
+        };
+        let (k, n) = (num("shard")?, num("shards")?);
+        match &identity {
+            None => {
+                count = n;
+                results = vec![None; id.cells];
+                owner = vec![None; id.cells];
+                identity = Some((id, f.clone()));
+            }
+            Some((first, first_file)) => {
+                let differs = |what: &str, a: String, b: String| {
+                    bad(format!(
+                        "ran {what} {b}, but {} ran {a}: shards of different sweeps",
+                        first_file.display()
+                    ))
+                };
+                if first.grid != id.grid || first.cells != id.cells {
+                    return Err(differs("the grid", first.grid.join(" "), id.grid.join(" ")));
+                }
+                if first.scenario_hash != id.scenario_hash {
+                    return Err(differs(
+                        "a scenario whose contents hash to",
+                        first.scenario_hash.clone(),
+                        id.scenario_hash.clone(),
+                    ));
+                }
+                if first.build != id.build {
+                    return Err(differs("the build", first.build.clone(), id.build.clone()));
+                }
+                if n != count {
+                    return Err(differs(
+                        "a split into",
+                        format!("{count} shards"),
+                        format!("{n} shards"),
+                    ));
+                }
+            }
+        }
+        let _ = k;
+        for row in doc["rows"]
+            .as_array()
+            .ok_or_else(|| bad("missing 'rows'".into()))?
+        {
+            let cell = row["cell"]
+                .as_u64()
+                .map(|c| c as usize)
+                .filter(|c| *c < results.len());
+            let cell = cell.ok_or_else(|| {
+                bad(format!(
+                    "a row's cell is missing or outside the grid of {}",
+                    results.len()
+                ))
+            })?;
+            if let Some(other) = &owner[cell] {
+                return Err(bad(format!(
+                    "cell {cell} ({}) is also in {}: a shard was run twice or two splits are mixed",
+                    row["name"].as_str().unwrap_or("?"),
+                    other.display()
+                )));
+            }
+            owner[cell] = Some(f.clone());
+            let overrides: Vec<(String, String)> = row["overrides"]
+                .as_array()
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|p| {
+                            Some((
+                                p.get(0)?.as_str()?.to_string(),
+                                p.get(1)?.as_str()?.to_string(),
+                            ))
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            let output = match row.get("error").and_then(Value::as_str) {
+                Some(e) => Err(e.to_string()),
+                None => Ok(RunOutput {
+                    scenario: row["scenario_name"]
+                        .as_str()
+                        .unwrap_or_default()
+                        .to_string(),
+                    robot: row["robot"].as_str().unwrap_or_default().to_string(),
+                    sim_time_s: unbits(&row["sim_time_s"]).unwrap_or(f64::NAN),
+                    physics_steps: row["physics_steps"].as_u64().unwrap_or(0),
+                    metrics: metrics_from_json(&row["metrics"])
+                        .ok_or_else(|| bad(format!("cell {cell}: malformed metrics")))?,
+                    reference: Vec::new(),
+                    trace: Default::default(),
+                    incomplete: None,
+                }),
+            };
+            results[cell] = Some(RunResult {
+                name: row["name"].as_str().unwrap_or_default().to_string(),
+                overrides,
+                output,
+            });
+        }
+    }
+    let (identity, _) = identity.expect("at least one shard file was read");
+    let missing: Vec<usize> = (0..results.len())
+        .filter(|&c| results[c].is_none())
+        .collect();
+    if !missing.is_empty() && !partial {
+        let shards_missing: Vec<String> = (0..count)
+            .filter(|k| missing.iter().any(|c| c % count == *k))
+            .map(|k| format!("{k}/{count}"))
+            .collect();
+        let shown: Vec<String> = missing.iter().take(12).map(|c| c.to_string()).collect();
+        return Err(Error::Scenario {
+            file: dir.display().to_string(),
+            message: format!(
+                "{} of {} cells are missing (cells {}{}): shard(s) {} have not written their file",
+                missing.len(),
+                results.len(),
+                shown.join(", "),
+                if missing.len() > 12 { ", ..." } else { "" },
+                shards_missing.join(", ")
+            ),
+        });
+    }
+    Ok(Merged {
+        identity,
+        results,
+        shards: files,
+    })
+}
