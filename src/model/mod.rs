@@ -130,6 +130,23 @@ pub struct Frame {
     pub point_in_link: [f64; 2],
 }
 
+/// A joint that closes a kinematic loop (the URDF extension `<rehabsim:loop>`): a revolute pin
+/// holding two points, each fixed to its body, together. URDF describes a tree; the tree's
+/// joints are the multibody's, and each loop joint is a constraint of the engine on top of it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoopJoint {
+    /// Its name (unique among joints and loops).
+    pub name: String,
+    /// The first body.
+    pub link_a: usize,
+    /// The pin on it, in its link frame, m.
+    pub point_a: [f64; 2],
+    /// The second body.
+    pub link_b: usize,
+    /// The pin on it, in its link frame, m.
+    pub point_b: [f64; 2],
+}
+
 /// A planar multibody model, built from URDF. Immutable once loaded.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlanarModel {
@@ -144,6 +161,8 @@ pub struct PlanarModel {
     pub joints: Vec<Joint>,
     /// Named frames (cuffs, anchors, any massless link on a fixed joint).
     pub frames: Vec<Frame>,
+    /// Joints that close kinematic loops (none in a tree).
+    pub loops: Vec<LoopJoint>,
 }
 
 impl PlanarModel {
@@ -182,6 +201,7 @@ impl PlanarModel {
             links: Vec::new(),
             joints: Vec::new(),
             frames: Vec::new(),
+            loops: Vec::new(),
         };
         let mut owner: std::collections::HashMap<String, &str> = Default::default();
         for m in models {
@@ -215,6 +235,11 @@ impl PlanarModel {
                 link: f.link + l0,
                 ..f.clone()
             }));
+            out.loops.extend(m.loops.iter().map(|c| LoopJoint {
+                link_a: c.link_a + l0,
+                link_b: c.link_b + l0,
+                ..c.clone()
+            }));
         }
         Ok(out)
     }
@@ -224,6 +249,41 @@ impl PlanarModel {
         (0..self.links.len())
             .filter(|&i| self.links[i].parent_joint.is_none())
             .collect()
+    }
+
+    /// How far apart each loop joint's two pins are at joint coordinates `q`, m (0 where the
+    /// loop is closed).
+    pub fn loop_gaps(&self, q: &[f64]) -> Vec<f64> {
+        let poses = self.forward_kinematics(q);
+        self.loops
+            .iter()
+            .map(|c| {
+                let a = poses[c.link_a].transform_point(c.point_a);
+                let b = poses[c.link_b].transform_point(c.point_b);
+                (a[0] - b[0]).hypot(a[1] - b[1])
+            })
+            .collect()
+    }
+
+    /// An error naming the loop, the model's file and the gap when a loop does not close
+    /// within `tolerance_m` at `q` (`at` says which pose, for the message).
+    pub fn check_loops(&self, q: &[f64], tolerance_m: f64, at: &str) -> crate::Result<()> {
+        for (c, gap) in self.loops.iter().zip(self.loop_gaps(q)) {
+            if gap.is_nan() || gap > tolerance_m {
+                return Err(crate::Error::Urdf {
+                    file: self.source.clone(),
+                    message: format!(
+                        "loop '{}' ({} to {}) does not close at {at}: its pins are {:.3} mm apart (tolerance {:.3} mm); the tree's joint coordinates must assemble the loop",
+                        c.name,
+                        self.links[c.link_a].name,
+                        self.links[c.link_b].name,
+                        1000.0 * gap,
+                        1000.0 * tolerance_m
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Number of generalised coordinates (one per moving joint).

@@ -14,6 +14,11 @@
 //!   joint still below it) are honoured (0 when absent), `<limit lower upper>` on revolute and
 //!   prismatic joints, and the extension `<rehabsim:spring stiffness=".." reference=".."/>`
 //!   inside a `<joint>` (namespace `urn:rehabsim`), a passive joint spring (N·m/rad, rad).
+//! - Closed loops: the joints describe a spanning tree, and each loop-closing joint is the
+//!   extension `<rehabsim:loop name="close_C" frame1="rocker_C" frame2="coupler_C"/>` under
+//!   `<robot>`: a revolute pin holding two frames (massless links on fixed joints, or links'
+//!   origins) on two different bodies together. Whether the loop closes is a property of a
+//!   pose: [`PlanarModel::check_loops`] says where it does not.
 //!
 //! # Limitations
 //! - `floating` and `planar` joints, `mimic`, and fixed children with mass are rejected.
@@ -114,6 +119,7 @@ pub fn load_str(text: &str, source: &str) -> Result<PlanarModel> {
         }],
         joints: Vec::new(),
         frames: Vec::new(),
+        loops: Vec::new(),
     };
     // For every URDF link: (body index, body_from_link pose).
     let mut placed: Vec<Option<(usize, Pose2)>> = vec![None; robot.links.len()];
@@ -240,7 +246,65 @@ pub fn load_str(text: &str, source: &str) -> Result<PlanarModel> {
             )));
         }
     }
+    model.loops = read_loops(&doc, &model, &seen_joints, &err)?;
     Ok(model)
+}
+
+/// The `<rehabsim:loop name=".." frame1=".." frame2=".."/>` elements under `<robot>`: each
+/// pins a frame (a massless link on a fixed joint) or a link's origin to another on a
+/// different body.
+fn read_loops(
+    doc: &roxmltree::Document,
+    model: &PlanarModel,
+    joints: &HashMap<&str, ()>,
+    err: &dyn Fn(String) -> Error,
+) -> Result<Vec<super::LoopJoint>> {
+    let mut out: Vec<super::LoopJoint> = Vec::new();
+    for node in doc.root_element().children().filter(|n| {
+        n.is_element()
+            && n.tag_name().name() == "loop"
+            && n.tag_name().namespace() == Some(EXTENSION_NAMESPACE)
+    }) {
+        let name = node
+            .attribute("name")
+            .ok_or_else(|| err("<rehabsim:loop>: missing attribute 'name'".into()))?
+            .to_string();
+        if joints.contains_key(name.as_str()) || out.iter().any(|c| c.name == name) {
+            return Err(err(format!(
+                "<rehabsim:loop name=\"{name}\">: the name is already a joint's or another loop's"
+            )));
+        }
+        let point = |key: &str| -> Result<(usize, [f64; 2])> {
+            let f = node
+                .attribute(key)
+                .ok_or_else(|| err(format!("loop '{name}': missing attribute '{key}'")))?;
+            if let Some(i) = model.frame_index(f) {
+                Ok((model.frames[i].link, model.frames[i].point_in_link))
+            } else if let Some(l) = model.link_index(f) {
+                Ok((l, [0.0, 0.0]))
+            } else {
+                Err(err(format!(
+                    "loop '{name}': {key} '{f}' is neither a frame (a massless link on a fixed joint) nor a link"
+                )))
+            }
+        };
+        let (link_a, point_a) = point("frame1")?;
+        let (link_b, point_b) = point("frame2")?;
+        if link_a == link_b {
+            return Err(err(format!(
+                "loop '{name}': frame1 and frame2 are both on link '{}'; a loop joint pins two different bodies",
+                model.links[link_a].name
+            )));
+        }
+        out.push(super::LoopJoint {
+            name,
+            link_a,
+            point_a,
+            link_b,
+            point_b,
+        });
+    }
+    Ok(out)
 }
 
 fn joint_kind(j: &urdf_rs::Joint, err: &dyn Fn(String) -> Error) -> Result<JointKind> {

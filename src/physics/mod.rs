@@ -22,8 +22,14 @@
 //!   limb and its two elevators), each with the mass matrix of its own DOFs only. Joints,
 //!   links and frames are addressed by their index in the combined model.
 //!
+//! - A closed loop ([`crate::model::LoopJoint`], URDF's `<rehabsim:loop>`) is a rapier impulse
+//!   joint (a revolute pin) between the two bodies, on top of their multibodies: the tree keeps
+//!   its reduced coordinates and the solver holds each loop closed to within a gap that
+//!   [`World::loop_gap_m`] measures (it shrinks with the step and the solver iterations).
+//!
 //! # Limitations
-//! - Tree topologies only for now; a closed loop needs a loop-closing impulse joint.
+//! - Loop joints are revolute pins in the plane; a loop that must also hold an angle (a weld)
+//!   is not supported.
 
 pub mod force;
 
@@ -82,6 +88,8 @@ pub struct World {
     body_joint: Vec<Option<usize>>,
     joints: Vec<JointSlot>,
     frames: Vec<(usize, [f64; 2])>,
+    /// Each loop joint's bodies and pins: (link a, point a, link b, point b).
+    loops: Vec<(usize, [f64; 2], usize, [f64; 2])>,
     steps: u64,
 }
 
@@ -225,8 +233,22 @@ impl World {
                 .iter()
                 .map(|f| (f.link, f.point_in_link))
                 .collect(),
+            loops: model
+                .loops
+                .iter()
+                .map(|c| (c.link_a, c.point_a, c.link_b, c.point_b))
+                .collect(),
             steps: 0,
         };
+        // Loop-closing pins: impulse joints between the two bodies, on top of the trees.
+        for c in &model.loops {
+            let pin = RevoluteJointBuilder::new()
+                .local_anchor1(v(c.point_a))
+                .local_anchor2(v(c.point_b))
+                .contacts_enabled(false);
+            let (a, b) = (world.bodies[c.link_a], world.bodies[c.link_b]);
+            world.physics.insert_impulse_joint(a, b, pin);
+        }
         // Damping and springs are per DOF of the multibody: set what the model says, so that
         // rapier's default damping of 0.1 never leaks in.
         for (slot, joint) in world.joints.iter_mut().zip(&model.joints) {
@@ -268,6 +290,19 @@ impl World {
         }
         world.set_state(&vec![0.0; model.ndofs()], &vec![0.0; model.ndofs()])?;
         Ok(world)
+    }
+
+    /// How far apart loop joint `i`'s two pins are now, m.
+    pub fn loop_gap_m(&self, i: usize) -> f64 {
+        let (la, pa, lb, pb) = self.loops[i];
+        let a = self.link_pose(la).transform_point(pa);
+        let b = self.link_pose(lb).transform_point(pb);
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    }
+
+    /// Number of loop joints.
+    pub fn loop_count(&self) -> usize {
+        self.loops.len()
     }
 
     /// Number of physics steps taken.
