@@ -111,3 +111,125 @@ pub fn fmt(x: f64) -> String {
         format!("{x:.digits$}")
     }
 }
+
+/// A metric's or a scenario key's name in words and its unit, from rehabsim's naming: the unit
+/// is the key's suffix (`_deg`, `_mm`, `_n`, `_nm`, `_nm_per_rad`, `_pct`, ...), the words the
+/// rest with the abbreviations spelled out, e.g. `ss_max_abs_err_knee_deg` → ("steady-state
+/// max |error| knee", "deg"). A dotted key (`controller.kd`, `table_b1_mean.t1_run`) keeps its
+/// section as context. Keys without a unit suffix give an empty unit.
+pub fn describe(key: &str) -> (String, String) {
+    const UNITS: [(&str, &str); 22] = [
+        ("_nms_per_rad", "N·m·s/rad"),
+        ("_nm_per_rad", "N·m/rad"),
+        ("_ns_per_m", "N·s/m"),
+        ("_n_per_m", "N/m"),
+        ("_deg_per_s", "deg/s"),
+        ("_rate_m_per_s", "m/s"),
+        ("_rad_s", "rad/s"),
+        ("_radps", "rad/s"),
+        ("_mps2", "m/s²"),
+        ("_mps", "m/s"),
+        ("_per_s", "1/s"),
+        ("_kgm2", "kg·m²"),
+        ("_deg", "deg"),
+        ("_rad", "rad"),
+        ("_mm", "mm"),
+        ("_nm", "N·m"),
+        ("_pct", "%"),
+        ("_hz", "Hz"),
+        ("_kg", "kg"),
+        ("_n", "N"),
+        ("_m", "m"),
+        ("_s", "s"),
+    ];
+    const WORDS: [(&str, &str); 10] = [
+        ("ss", "steady-state"),
+        ("err", "error"),
+        ("abs", "|·|"),
+        ("rms", "RMS"),
+        ("num", "number of"),
+        ("pos", "position"),
+        ("ref", "reference"),
+        ("kd", "K_d"),
+        ("cd", "C_d"),
+        ("md", "M_d"),
+    ];
+    let (section, name) = match key.rsplit_once('.') {
+        Some((s, n)) if !n.chars().all(|c| c.is_ascii_digit()) => (Some(s), n),
+        _ => (None, key),
+    };
+    let (stem, unit) = UNITS
+        .iter()
+        .find_map(|(suffix, unit)| {
+            name.strip_suffix(suffix)
+                .filter(|s| !s.is_empty())
+                .map(|s| (s, unit.to_string()))
+        })
+        .unwrap_or((name, String::new()));
+    let abs_err = stem.contains("abs_err");
+    let mut words: Vec<String> = stem
+        .split('_')
+        .filter(|w| !w.is_empty())
+        .map(|w| {
+            WORDS
+                .iter()
+                .find(|(a, _)| *a == w)
+                .map_or(w.to_string(), |(_, b)| b.to_string())
+        })
+        .collect();
+    if abs_err {
+        // "|·| error" reads as "|error|".
+        if let Some(i) = words.iter().position(|w| w == "|·|") {
+            words.remove(i);
+            if let Some(e) = words.iter_mut().find(|w| *w == "error") {
+                *e = "|error|".into();
+            }
+        }
+    }
+    let mut text = words.join(" ");
+    if let Some(s) = section {
+        // `peak_motor_torque_nm.pulley1`: the unit is the section's.
+        let (ws, us) = describe(s);
+        if unit.is_empty() && !us.is_empty() {
+            return (format!("{ws}, {text}"), us);
+        }
+        text = format!("{s}: {text}");
+    }
+    (text, unit)
+}
+
+/// `describe`'s words with the unit in brackets, for titles and axis labels.
+pub fn label(key: &str) -> String {
+    match describe(key) {
+        (w, u) if u.is_empty() => w,
+        (w, u) => format!("{w} ({u})"),
+    }
+}
+
+#[cfg(test)]
+mod describe_tests {
+    use super::*;
+
+    #[test]
+    fn keys_read_as_words_with_their_units() {
+        assert_eq!(
+            describe("ss_max_abs_err_knee_deg"),
+            ("steady-state max |error| knee".into(), "deg".into())
+        );
+        assert_eq!(label("controller.kd"), "controller: K_d");
+        assert_eq!(
+            label("controller.k_high_nm_per_rad"),
+            "controller: k high (N·m/rad)"
+        );
+        assert_eq!(label("max_cable_strain_pct"), "max cable strain (%)");
+        assert_eq!(
+            label("elevator_tracking_rms_mm"),
+            "elevator tracking RMS (mm)"
+        );
+        assert_eq!(label("classification"), "classification");
+        assert_eq!(
+            label("peak_motor_torque_nm.pulley1"),
+            "peak motor torque, pulley1 (N·m)"
+        );
+    }
+}

@@ -49,6 +49,12 @@ pub fn line_plot(
     y: &[Option<f64>],
     y_label: &str,
 ) -> Result<()> {
+    let (title, x_label, y_label) = (
+        crate::metrics::label(title),
+        crate::metrics::label(x_label),
+        crate::metrics::label(y_label),
+    );
+    let (title, x_label, y_label) = (title.as_str(), x_label.as_str(), y_label.as_str());
     let xs: Vec<f64> = match x
         .iter()
         .map(|s| s.parse::<f64>())
@@ -132,7 +138,19 @@ pub fn heat_map(
                 .collect()
         })
         .collect();
-    grid_plot(path, title, (x_label, x), (y_label, y), &cells, &[])
+    let bar = ColorBar {
+        lo,
+        hi,
+        unit: crate::metrics::describe(title).1,
+    };
+    grid_plot(
+        path,
+        &crate::metrics::label(title),
+        (&crate::metrics::label(x_label), x),
+        (&crate::metrics::label(y_label), y),
+        &cells,
+        Extra::Bar(bar),
+    )
 }
 
 /// A map of a categorical result (a text metric such as a classification) over swept values
@@ -177,7 +195,29 @@ pub fn category_map(
         })
         .collect();
     let legend: Vec<(String, RGBColor)> = names.iter().map(|n| (n.to_string(), color(n))).collect();
-    grid_plot(path, title, x_axis, y_axis, &cells, &legend)
+    grid_plot(
+        path,
+        &crate::metrics::label(title),
+        (&crate::metrics::label(x_axis.0), x_axis.1),
+        (&crate::metrics::label(y_axis.0), y_axis.1),
+        &cells,
+        Extra::Legend(&legend),
+    )
+}
+
+/// The colour scale of a heat map: its range and unit.
+struct ColorBar {
+    lo: f64,
+    hi: f64,
+    unit: String,
+}
+
+/// What a grid plot shows beside its cells.
+enum Extra<'a> {
+    /// A colour bar (numbers).
+    Bar(ColorBar),
+    /// A legend of categories.
+    Legend(&'a [(String, RGBColor)]),
 }
 
 /// One cell of a grid plot.
@@ -197,23 +237,28 @@ impl Cell {
     }
 }
 
-/// Cells over two swept axes, with an optional legend strip below.
+/// Cells over two swept axes, with a colour bar at the right or a legend strip below.
 fn grid_plot(
     path: &Path,
     title: &str,
     (x_label, x): (&str, &[String]),
     (y_label, y): (&str, &[String]),
     cells: &[Vec<Cell>],
-    legend: &[(String, RGBColor)],
+    extra: Extra,
 ) -> Result<()> {
     write_png(path, |p| {
         let root = BitMapBackend::new(p, (800, 600)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
-        let (area, strip) = if legend.is_empty() {
-            (root.clone(), None)
-        } else {
-            let (a, b) = root.split_vertically(560);
-            (a, Some(b))
+        let (area, strip, bar_area) = match &extra {
+            Extra::Legend(l) if !l.is_empty() => {
+                let (a, b) = root.split_vertically(560);
+                (a, Some(b), None)
+            }
+            Extra::Bar(_) => {
+                let (a, b) = root.split_horizontally(690);
+                (a, None, Some(b))
+            }
+            Extra::Legend(_) => (root.clone(), None, None),
         };
         let (nx, ny) = (x.len(), y.len());
         let mut chart = ChartBuilder::on(&area)
@@ -268,9 +313,39 @@ fn grid_plot(
                     .map_err(|e| e.to_string())?;
             }
         }
-        if let Some(strip) = strip {
+        if let (Some(b), Extra::Bar(bar)) = (&bar_area, &extra) {
+            // A vertical viridis strip from lo (bottom) to hi (top), labelled at both ends and
+            // the middle, the unit above it.
+            let (top, bottom, x0, x1) = (60i32, 520i32, 10i32, 34i32);
+            let n = 100;
+            for k in 0..n {
+                let u = (k as f64 + 0.5) / n as f64;
+                let y1 = bottom - ((bottom - top) as f64 * k as f64 / n as f64) as i32;
+                let y0 = bottom - ((bottom - top) as f64 * (k + 1) as f64 / n as f64) as i32;
+                b.draw(&Rectangle::new(
+                    [(x0, y0), (x1, y1)],
+                    ViridisRGB::get_color(u).filled(),
+                ))
+                .map_err(|e| e.to_string())?;
+            }
+            let font = ("sans-serif", 14).into_font();
+            for (u, y) in [(0.0, bottom), (0.5, (top + bottom) / 2), (1.0, top)] {
+                let v = bar.lo + u * (bar.hi - bar.lo);
+                b.draw(&Text::new(
+                    crate::metrics::fmt(v),
+                    (x1 + 4, y - 7),
+                    font.clone(),
+                ))
+                .map_err(|e| e.to_string())?;
+            }
+            if !bar.unit.is_empty() {
+                b.draw(&Text::new(bar.unit.clone(), (x0, top - 24), font.clone()))
+                    .map_err(|e| e.to_string())?;
+            }
+        }
+        if let (Some(strip), Extra::Legend(legend)) = (strip, &extra) {
             let mut x0 = 90;
-            for (name, color) in legend {
+            for (name, color) in legend.iter() {
                 strip
                     .draw(&Rectangle::new([(x0, 8), (x0 + 22, 28)], color.filled()))
                     .map_err(|e| e.to_string())?;
