@@ -40,7 +40,8 @@ fn write_png(
     })
 }
 
-/// A line plot of `y` against the swept values `x` (labels kept as given).
+/// A line plot of `y` against the swept values `x` (labels kept as given), with the paper's
+/// figure as a dashed line where there is one.
 pub fn line_plot(
     path: &Path,
     title: &str,
@@ -48,6 +49,7 @@ pub fn line_plot(
     x: &[String],
     y: &[Option<f64>],
     y_label: &str,
+    reference: Option<f64>,
 ) -> Result<()> {
     let (title, x_label, y_label) = (
         crate::metrics::label(title),
@@ -72,7 +74,7 @@ pub fn line_plot(
         let root = BitMapBackend::new(p, (800, 500)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (x0, x1) = bounds(pts.iter().map(|p| p.0));
-        let (y0, y1) = bounds(pts.iter().map(|p| p.1));
+        let (y0, y1) = bounds(pts.iter().map(|p| p.1).chain(reference));
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
             .margin(15)
@@ -90,6 +92,26 @@ pub fn line_plot(
         chart
             .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
             .map_err(|e| e.to_string())?;
+        if let Some(r) = reference {
+            let red = RGBColor(213, 94, 0);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(x0, r), (x1, r)],
+                    8,
+                    6,
+                    red.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(format!("paper: {}", crate::metrics::fmt(r)))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], red.stroke_width(2)));
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| e.to_string())?;
+        }
         chart
             .draw_series(
                 pts.iter()
@@ -101,16 +123,15 @@ pub fn line_plot(
 }
 
 /// A heat map of `z[i][j]` over swept values `x[i]` (columns) and `y[j]` (rows), each cell
-/// labelled with its value.
-#[allow(clippy::too_many_arguments)]
+/// labelled with its value, with a colour bar; where the paper gives the metric's figure
+/// (`reference`, lower is better), the cells within it are outlined and the title says so.
 pub fn heat_map(
     path: &Path,
     title: &str,
-    x_label: &str,
-    x: &[String],
-    y_label: &str,
-    y: &[String],
+    (x_label, x): (&str, &[String]),
+    (y_label, y): (&str, &[String]),
     z: &[Vec<Option<f64>>],
+    reference: Option<f64>,
 ) -> Result<()> {
     let finite: Vec<f64> = z
         .iter()
@@ -131,6 +152,7 @@ pub fn heat_map(
                             color: ViridisRGB::get_color(u),
                             text: crate::metrics::fmt(*v),
                             dark_text: u > 0.6,
+                            outlined: reference.is_some_and(|r| *v <= r),
                         }
                     }
                     _ => Cell::failed(),
@@ -143,9 +165,17 @@ pub fn heat_map(
         hi,
         unit: crate::metrics::describe(title).1,
     };
+    let title = match reference {
+        Some(r) => format!(
+            "{}; outlined: within the paper's {}",
+            crate::metrics::label(title),
+            crate::metrics::fmt(r)
+        ),
+        None => crate::metrics::label(title),
+    };
     grid_plot(
         path,
-        &crate::metrics::label(title),
+        &title,
         (&crate::metrics::label(x_label), x),
         (&crate::metrics::label(y_label), y),
         &cells,
@@ -188,6 +218,7 @@ pub fn category_map(
                         color: color(n),
                         text: String::new(),
                         dark_text: false,
+                        outlined: false,
                     },
                     None => Cell::failed(),
                 })
@@ -225,6 +256,8 @@ struct Cell {
     color: RGBColor,
     text: String,
     dark_text: bool,
+    /// Drawn with a frame (meets the paper's figure).
+    outlined: bool,
 }
 
 impl Cell {
@@ -233,6 +266,7 @@ impl Cell {
             color: RGBColor(200, 200, 200),
             text: "failed".into(),
             dark_text: true,
+            outlined: false,
         }
     }
 }
@@ -297,6 +331,15 @@ fn grid_plot(
                         c.color.filled(),
                     )))
                     .map_err(|e| e.to_string())?;
+                if c.outlined {
+                    let inset = |k: usize| SegmentValue::Exact(k);
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(inset(i), inset(j)), (inset(i + 1), inset(j + 1))],
+                            RGBColor(213, 94, 0).stroke_width(4),
+                        )))
+                        .map_err(|e| e.to_string())?;
+                }
                 if c.text.is_empty() {
                     continue;
                 }

@@ -97,6 +97,13 @@ pub fn write_outputs(
             .ok()
             .and_then(|o| o.metrics.get_text(key).map(str::to_string))
     };
+    // The paper's figure for a metric, where the scenario's [reference] gives one.
+    let reference = |key: &str| -> Option<f64> {
+        results.iter().find_map(|r| {
+            let o = r.output.as_ref().ok()?;
+            o.reference.iter().find(|(k, _)| k == key).map(|(_, v)| *v)
+        })
+    };
     // One PNG per metric that varies, drawn in parallel: a heat map of a number, a category
     // map of a text (a classification) over two axes.
     let draw = |key: &String| -> Result<bool> {
@@ -124,12 +131,12 @@ pub fn write_outputs(
                     .iter()
                     .map(|r| r.as_ref().and_then(|r| value_of(r, key)))
                     .collect();
-                crate::plot::line_plot(&file, key, k, xs, &y, key)?;
+                crate::plot::line_plot(&file, key, k, xs, &y, key, reference(key))?;
                 Ok(true)
             }
             [(kx, xs), (ky, ys)] => {
                 let z = columns(cells, xs.len(), ys.len(), |r| value_of(r, key));
-                crate::plot::heat_map(&file, key, kx, xs, ky, ys, &z)?;
+                crate::plot::heat_map(&file, key, (kx, xs), (ky, ys), &z, reference(key))?;
                 Ok(true)
             }
             _ => Ok(false),
