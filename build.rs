@@ -1,7 +1,7 @@
 //! Gives the binary an identity of what it was built from, `REHABSIM_BUILD_ID`: the FNV-1a 64
 //! of every file under `src/` (by path, in sorted order), of `Cargo.toml` and `Cargo.lock`,
 //! and of the profile and target. Sharded sweeps compare it so that shards built from
-//! different sources are not merged (`src/sweep.rs`).
+//! different sources are not merged (`src/sweep/`).
 
 use std::path::{Path, PathBuf};
 
