@@ -398,6 +398,13 @@ fn the_appendix_b_table_has_the_papers_columns_and_rows() {
         "{:?}",
         &rows[..2]
     );
+    // No field prints as a negative zero.
+    assert!(
+        rows.iter()
+            .flatten()
+            .all(|v| !(*v == 0.0 && v.is_sign_negative())),
+        "a -0 in the table"
+    );
     // The limb angle column stays within the exercise range (2 deg margin).
     assert!(rows.iter().all(|r| r[1] > 58.0 && r[1] < 122.0));
 }

@@ -134,7 +134,16 @@ impl Setup {
             for (s, (_, decimals)) in series.iter().zip(&columns) {
                 // Empty while the force calculator calibrates (its estimate is not yet).
                 match s.and_then(|v| v.get(k)).copied().filter(|v| v.is_finite()) {
-                    Some(v) => out.push_str(&format!(",{v:.decimals$}", decimals = *decimals)),
+                    Some(v) => {
+                        let text = format!("{v:.decimals$}", decimals = *decimals);
+                        // A value that rounds to zero prints without a sign ("0.0", not "-0.0").
+                        let text = match text.strip_prefix('-') {
+                            Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => rest,
+                            _ => &text,
+                        };
+                        out.push(',');
+                        out.push_str(text);
+                    }
                     None => out.push(','),
                 }
             }
