@@ -24,6 +24,7 @@ pub mod cli;
 pub mod cosim;
 pub mod error;
 pub mod interrupt;
+pub mod linkage;
 pub mod metrics;
 pub mod model;
 pub mod physics;
