@@ -169,3 +169,139 @@ fn bad_loops_are_errors_naming_the_file_and_the_loop() {
         assert!(e.contains("bad.urdf") && e.contains(expect), "{e}");
     }
 }
+
+/// The four-bar's reduced model, I(θ) θ̈ + ½ I′(θ) θ̇² + V′(θ) = τ, from its position analysis
+/// alone (rehabsim::linkage): body poses as functions of the crank angle θ, I(θ) and V(θ) from
+/// the bodies' COM velocities and rotation rates per unit θ̇ (central differences).
+struct Reduced;
+
+impl Reduced {
+    const A: [f64; 2] = [0.0, 0.0];
+    const B: [f64; 2] = [0.35, 0.0];
+
+    /// (crank, coupler, rocker) as (rotation from q = 0, pivot at q = 0, pivot now).
+    fn poses(theta: f64) -> [(f64, [f64; 2], [f64; 2]); 3] {
+        let d0 = [0.1, 0.0];
+        let c0 = rehabsim::linkage::dyad(d0, 0.4, Self::B, 0.3, 1.0).unwrap();
+        let d = [0.1 * theta.cos(), 0.1 * theta.sin()];
+        let c = rehabsim::linkage::dyad(d, 0.4, Self::B, 0.3, 1.0).unwrap();
+        let ang = |from: [f64; 2], to: [f64; 2]| (to[1] - from[1]).atan2(to[0] - from[0]);
+        [
+            (theta, Self::A, Self::A),
+            (ang(d, c) - ang(d0, c0), d0, d),
+            (ang(Self::B, c) - ang(Self::B, c0), Self::B, Self::B),
+        ]
+    }
+
+    /// Each body's COM (world) and rotation at θ; COMs as in the URDF (link frames at q = 0
+    /// are unrotated, their origins at the joints).
+    fn bodies(theta: f64) -> [([f64; 2], f64); 3] {
+        let h = (0.4f64.powi(2) - 0.265f64.powi(2)).sqrt();
+        let com_local = [[0.05, 0.0], [0.1325, h / 2.0], [0.0075, h / 2.0]];
+        let poses = Self::poses(theta);
+        std::array::from_fn(|i| {
+            let (rot, _, pivot) = poses[i];
+            let (s, c) = rot.sin_cos();
+            let p = com_local[i];
+            (
+                [
+                    pivot[0] + c * p[0] - s * p[1],
+                    pivot[1] + s * p[0] + c * p[1],
+                ],
+                rot,
+            )
+        })
+    }
+
+    const MASS: [f64; 3] = [0.5, 1.0, 0.8];
+    const INERTIA: [f64; 3] = [0.0004, 0.0133, 0.006];
+
+    fn inertia(theta: f64) -> f64 {
+        let e = 1e-6;
+        let (a, b) = (Self::bodies(theta + e), Self::bodies(theta - e));
+        (0..3)
+            .map(|i| {
+                let v = [
+                    (a[i].0[0] - b[i].0[0]) / (2.0 * e),
+                    (a[i].0[1] - b[i].0[1]) / (2.0 * e),
+                ];
+                let w = (a[i].1 - b[i].1) / (2.0 * e);
+                Self::MASS[i] * (v[0] * v[0] + v[1] * v[1]) + Self::INERTIA[i] * w * w
+            })
+            .sum()
+    }
+
+    fn potential(theta: f64) -> f64 {
+        let b = Self::bodies(theta);
+        (0..3).map(|i| Self::MASS[i] * 9.81 * b[i].0[1]).sum()
+    }
+
+    fn acceleration(theta: f64, rate: f64, tau: f64) -> f64 {
+        let e = 1e-5;
+        let di = (Self::inertia(theta + e) - Self::inertia(theta - e)) / (2.0 * e);
+        let dv = (Self::potential(theta + e) - Self::potential(theta - e)) / (2.0 * e);
+        (tau - 0.5 * di * rate * rate - dv) / Self::inertia(theta)
+    }
+}
+
+#[test]
+fn the_engine_turns_the_crank_as_the_reduced_model_of_the_position_analysis_says() {
+    // From rest at q = 0 with 0.3 N m on the crank under gravity, 1.5 s at 1 ms: the engine's
+    // crank angle (the loop held by the solver) against RK4 of the reduced 1-DOF model at
+    // 0.1 ms. First order in the step: the error halves, or better, at dt/2.
+    let crank = |dt: f64| -> Vec<f64> {
+        let model = load_str(&four_bar(LOOP), "four_bar.urdf").unwrap();
+        let settings = PhysicsSettings {
+            dt_s: dt,
+            ..Default::default()
+        };
+        let mut w = World::new(&model, &settings).unwrap();
+        let mut q = vec![0.0; 3];
+        let every = (1e-3 / dt).round() as usize;
+        let mut out = Vec::new();
+        for s in 0..(1.5 / dt).round() as usize {
+            w.apply_joint_effort(0, 0.3);
+            w.step();
+            if (s + 1) % every == 0 {
+                w.joint_positions(&mut q);
+                out.push(q[0]);
+            }
+        }
+        out
+    };
+    let mut x = [0.0f64, 0.0];
+    let h = 1e-4;
+    let mut reference = Vec::new();
+    for s in 0..15_000 {
+        let f = |x: &[f64]| vec![x[1], Reduced::acceleration(x[0], x[1], 0.3)];
+        let k = rehabsim::analytic::rk4_step(&|_t, y: &[f64]| f(y), s as f64 * h, &x, h);
+        x = [k[0], k[1]];
+        if (s + 1) % 10 == 0 {
+            reference.push(x[0]);
+        }
+    }
+    let max_err = |run: &[f64]| {
+        run.iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max)
+            .to_degrees()
+    };
+    let (coarse, fine, finer) = (
+        max_err(&crank(1e-3)),
+        max_err(&crank(5e-4)),
+        max_err(&crank(2.5e-4)),
+    );
+    let travelled = reference.last().unwrap().abs().to_degrees();
+    assert!(travelled > 30.0, "the crank moved only {travelled} deg");
+    // Measured: 0.908, 0.455, 0.227 deg over 67 deg of travel: the engine converges to the
+    // reduced model at first order, so the model is right and the rest is the step's.
+    assert!(coarse < 1.2, "crank angle off by {coarse} deg at 1 ms");
+    for (a, b) in [(coarse, fine), (fine, finer)] {
+        let order = (a / b).log2();
+        assert!(
+            (0.8..1.3).contains(&order),
+            "order {order}: {coarse} {fine} {finer}"
+        );
+    }
+}
