@@ -41,6 +41,9 @@ pub(super) struct Recorder {
     torque: [SeriesId; 4],
     state: SeriesId,
     strain: [SeriesId; 2],
+    /// In a step test: pulley 1 and its reference from where it started, and the target's
+    /// tolerance band (rad).
+    step: Option<[SeriesId; 4]>,
     limb_track: TrackId,
     joints: TrackId,
     pulleys: TrackId,
@@ -104,6 +107,20 @@ impl Recorder {
             t.add_plot_series("strain_pct", "pct", "cable1", "strain", b),
             t.add_plot_series("strain_pct", "pct", "cable2", "strain", o),
         ];
+        let step = setup.file.step.as_ref().map(|_| {
+            [
+                t.add_plot_series("step_rad", "rad", "pulley1", "from start", b),
+                t.add_plot_series(
+                    "step_rad",
+                    "rad",
+                    "reference",
+                    "from start",
+                    style::light(0),
+                ),
+                t.add_plot_series("step_rad", "rad", "target", "- tolerance", style::GREY),
+                t.add_plot_series("step_rad", "rad", "target", "+ tolerance", style::GREY),
+            ]
+        });
         let limb_track = t.add_track(
             "romres/body/limb",
             GeometryKind::Strip { strips: 1 },
@@ -159,7 +176,7 @@ impl Recorder {
             color: rgb(120, 120, 120),
             radius_m: 0.012,
         });
-        t.layout = Some(layout());
+        t.layout = Some(layout(step.is_some()));
         let f_max = 2.0 * setup.file.controller.tension_ref_n;
         (
             Self {
@@ -171,6 +188,7 @@ impl Recorder {
                 torque,
                 state,
                 strain,
+                step,
                 limb_track,
                 joints,
                 pulleys,
@@ -215,6 +233,19 @@ impl Recorder {
             t.push(*id, v);
         }
         t.push(self.state, f64::from(c.state.number()));
+        if let (Some(ids), Some(st)) = (&self.step, &setup.file.step) {
+            // The reference is the start plus the step once it is given.
+            let given = if s.t >= st.at_s { st.step_rad } else { 0.0 };
+            let start = c.pulley_ref_rad[0] - given;
+            for (id, v) in ids.iter().zip([
+                s.psi[0] - start,
+                given,
+                st.step_rad - st.reach_tolerance_rad,
+                st.step_rad + st.reach_tolerance_rad,
+            ]) {
+                t.push(*id, v);
+            }
+        }
         t.push_points(self.limb_track, &[[0.0, 0.0], s.splint]);
         t.push_points(self.joints, &[[0.0, 0.0], s.splint]);
         t.push_points(self.pulleys, &s.pulley_centre);
@@ -226,7 +257,9 @@ impl Recorder {
     }
 }
 
-fn layout() -> Layout {
+/// The view: in a step test, pulley 1's step response takes the pulley plot's place (which
+/// moves to a tab beside the torques).
+fn layout(step: bool) -> Layout {
     Layout::Horizontal(
         vec![
             Layout::Vertical(vec![
@@ -235,7 +268,14 @@ fn layout() -> Layout {
             ]),
             Layout::Vertical(vec![
                 Layout::time_series("Limb angle and range (deg)", "/plots/limb_deg"),
-                Layout::time_series("Pulley angles and references (rad)", "/plots/pulley_rad"),
+                if step {
+                    Layout::time_series(
+                        "Pulley 1 step response from its start, target band (rad)",
+                        "/plots/step_rad",
+                    )
+                } else {
+                    Layout::time_series("Pulley angles and references (rad)", "/plots/pulley_rad")
+                },
                 Layout::time_series("Elevator heights and references (mm)", "/plots/elevator_mm"),
             ]),
             Layout::Vertical(vec![
@@ -245,10 +285,20 @@ fn layout() -> Layout {
                 ),
                 Layout::time_series("Load cells (N)", "/plots/load_cell_n"),
                 Layout::time_series("State (1-5 flexion, 6-10 extension)", "/plots/state"),
-                Layout::Tabs(vec![
-                    Layout::time_series("Motor torques and observer (N·m)", "/plots/torque_nm"),
-                    Layout::time_series("Cable strain (%)", "/plots/strain_pct"),
-                ]),
+                Layout::Tabs(
+                    [
+                        Layout::time_series("Motor torques and observer (N·m)", "/plots/torque_nm"),
+                        Layout::time_series("Cable strain (%)", "/plots/strain_pct"),
+                    ]
+                    .into_iter()
+                    .chain(step.then(|| {
+                        Layout::time_series(
+                            "Pulley angles and references (rad)",
+                            "/plots/pulley_rad",
+                        )
+                    }))
+                    .collect(),
+                ),
             ]),
         ],
         vec![0.36, 0.34, 0.30],
