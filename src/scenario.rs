@@ -326,3 +326,27 @@ pub fn apply_override(
     node.insert(parts[parts.len() - 1].to_string(), value);
     Ok(())
 }
+
+/// Declares a robot's scenario file (a struct deserialised from TOML, unknown keys refused)
+/// with the shared sections spliced in before the robot's own: `scenario: Meta`,
+/// `physics: PhysicsSection` and `record: RecordSection` (both defaulted). serde cannot combine
+/// `#[serde(flatten)]` with `deny_unknown_fields`, hence a macro rather than a shared struct.
+#[macro_export]
+macro_rules! scenario_file {
+    ($(#[$attr:meta])* pub struct $name:ident { $($fields:tt)* }) => {
+        $(#[$attr])*
+        #[derive(Clone, Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        pub struct $name {
+            /// `[scenario]`.
+            pub scenario: $crate::scenario::Meta,
+            /// `[physics]`.
+            #[serde(default)]
+            pub physics: $crate::scenario::PhysicsSection,
+            /// `[record]`.
+            #[serde(default)]
+            pub record: $crate::scenario::RecordSection,
+            $($fields)*
+        }
+    };
+}

@@ -446,53 +446,55 @@ impl Robot for ToyWinch {
     fn prepare(&self, scenario: &Scenario) -> rehabsim::Result<Box<dyn Prepared>> {
         Ok(Box::new(ToySetup::new(scenario)?))
     }
-    fn has_analytic_model(&self) -> bool {
-        true
+    fn validator(&self) -> Option<rehabsim::robots::Validator> {
+        Some(validate_toy)
     }
-    fn validate(&self, scenario: &Scenario) -> rehabsim::Result<(Report, PlanarModel)> {
-        let setup = ToySetup::new(scenario)?;
-        let v = setup
-            .file
-            .validate
-            .clone()
-            .ok_or_else(|| scenario.error("a validation needs [validate]"))?;
-        let hook0 = setup.model.joints[setup.lift].parent_from_joint.translation;
-        let analytic = ToyModel {
-            setup_rest_m: setup.rest_length_m,
-            k: setup.file.cable.stiffness_n_per_m,
-            hook_x: hook0[0],
-            hook_z0: hook0[1],
-            arm_m: 0.4,
-        };
-        let cable = setup.cable();
-        let rest = setup.rest_length_m;
-        let none = |_t: f64, _q: &[f64], _qd: &[f64]| DVector::zeros(2);
-        let physics_input = move |_t: f64, w: &mut World| {
-            cable.apply(w, rest);
-        };
-        // No limits in the free swing (the carriage's would stop it).
-        let mut model = setup.model.clone();
-        for j in &mut model.joints {
-            j.limits = None;
-        }
-        let exp = Experiment {
-            name: setup.file.scenario.name.clone(),
-            robot: "toy_winch".into(),
-            model: &model,
-            analytic: &analytic,
-            physics: setup.file.physics.settings(),
-            q0: vec![v.lift_m, v.pivot_deg.to_radians()],
-            qd0: vec![0.0, 0.0],
-            duration_s: scenario.meta.duration_s,
-            reference_substeps: 10,
-            conservative: true,
-            analytic_input: &none,
-            physics_input: &physics_input,
-            identification_states: vec![(vec![0.1, 0.3], vec![0.2, -1.0])],
-        };
-        let report = rehabsim::validate::validate(&exp, true)?;
-        Ok((report, model))
+}
+
+/// The toy's validation: its analytic model against the physics.
+fn validate_toy(scenario: &Scenario) -> rehabsim::Result<(Report, PlanarModel)> {
+    let setup = ToySetup::new(scenario)?;
+    let v = setup
+        .file
+        .validate
+        .clone()
+        .ok_or_else(|| scenario.error("a validation needs [validate]"))?;
+    let hook0 = setup.model.joints[setup.lift].parent_from_joint.translation;
+    let analytic = ToyModel {
+        setup_rest_m: setup.rest_length_m,
+        k: setup.file.cable.stiffness_n_per_m,
+        hook_x: hook0[0],
+        hook_z0: hook0[1],
+        arm_m: 0.4,
+    };
+    let cable = setup.cable();
+    let rest = setup.rest_length_m;
+    let none = |_t: f64, _q: &[f64], _qd: &[f64]| DVector::zeros(2);
+    let physics_input = move |_t: f64, w: &mut World| {
+        cable.apply(w, rest);
+    };
+    // No limits in the free swing (the carriage's would stop it).
+    let mut model = setup.model.clone();
+    for j in &mut model.joints {
+        j.limits = None;
     }
+    let exp = Experiment {
+        name: setup.file.scenario.name.clone(),
+        robot: "toy_winch".into(),
+        model: &model,
+        analytic: &analytic,
+        physics: setup.file.physics.settings(),
+        q0: vec![v.lift_m, v.pivot_deg.to_radians()],
+        qd0: vec![0.0, 0.0],
+        duration_s: scenario.meta.duration_s,
+        reference_substeps: 10,
+        conservative: true,
+        analytic_input: &none,
+        physics_input: &physics_input,
+        identification_states: vec![(vec![0.1, 0.3], vec![0.2, -1.0])],
+    };
+    let report = rehabsim::validate::validate(&exp, true)?;
+    Ok((report, model))
 }
 
 fn scenario(text: &str, overrides: &[&str]) -> Scenario {

@@ -38,6 +38,9 @@ pub struct RunOutput {
     pub incomplete: Option<String>,
 }
 
+/// A robot's validation: a `validate` scenario in, the report and the planar model out.
+pub type Validator = fn(&Scenario) -> Result<(Report, PlanarModel)>;
+
 /// A robot: what `[scenario] robot = "<name>"` selects.
 pub trait Robot: Sync {
     /// The name scenarios select it by.
@@ -46,19 +49,23 @@ pub trait Robot: Sync {
     /// Loads what the scenario refers to and checks every setting; no simulation yet.
     fn prepare(&self, scenario: &Scenario) -> Result<Box<dyn Prepared>>;
 
-    /// Whether [`Robot::validate`] has an analytic model to compare with the physics.
-    fn has_analytic_model(&self) -> bool {
-        false
+    /// The robot's `validate`: its analytic model against the physics, returning the report and
+    /// the planar model the physics ran. `None` (the default) when it has no analytic model.
+    fn validator(&self) -> Option<Validator> {
+        None
     }
 
-    /// Runs a `validate` scenario: the robot's analytic model against the physics. Returns the
-    /// report and the planar model the physics ran.
+    /// Runs a `validate` scenario through [`Robot::validator`], or says that this robot has
+    /// none.
     fn validate(&self, scenario: &Scenario) -> Result<(Report, PlanarModel)> {
-        Err(scenario.error(format!(
-            "robot '{}' has no analytic model to validate against; robots with one: {}",
-            self.name(),
-            validatable().join(", ")
-        )))
+        match self.validator() {
+            Some(run) => run(scenario),
+            None => Err(scenario.error(format!(
+                "robot '{}' has no analytic model to validate against; robots with one: {}",
+                self.name(),
+                validatable().join(", ")
+            ))),
+        }
     }
 
     /// Forgets what runs in this process have kept for later runs (see [`crate::cosim::memo`]).
@@ -115,7 +122,7 @@ pub fn names() -> Vec<&'static str> {
 pub fn validatable() -> Vec<&'static str> {
     REGISTRY
         .iter()
-        .filter(|r| r.has_analytic_model())
+        .filter(|r| r.validator().is_some())
         .map(|r| r.name())
         .collect()
 }

@@ -496,7 +496,10 @@ pub fn merge(dir: &Path, partial: bool) -> Result<Merged> {
             });
         }
     }
-    let (identity, _) = identity.expect("at least one shard file was read");
+    let (identity, _) = identity.ok_or_else(|| Error::Scenario {
+        file: dir.display().to_string(),
+        message: "no shard file could be read".into(),
+    })?;
     let missing: Vec<usize> = (0..results.len())
         .filter(|&c| results[c].is_none())
         .collect();

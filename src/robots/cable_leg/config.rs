@@ -1,6 +1,5 @@
 //! The cable leg's scenario file format.
 
-use crate::scenario::{Meta, PhysicsSection, RecordSection};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 
@@ -24,44 +23,36 @@ impl PerJoint {
     }
 }
 
-/// The whole file.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct CableLegFile {
-    /// `[scenario]`.
-    pub scenario: Meta,
-    /// `[physics]`.
-    #[serde(default)]
-    pub physics: PhysicsSection,
-    /// `[record]`.
-    #[serde(default)]
-    pub record: RecordSection,
-    /// `[model]`.
-    pub model: ModelSection,
-    /// `[controller]`.
-    pub controller: ControllerSection,
-    /// `[[cables]]`, four of them: two on the thigh, then two on the shank.
-    pub cables: Vec<CableSection>,
-    /// `[patient]`.
-    #[serde(default)]
-    pub patient: PatientSection,
-    /// `[resistive]`.
-    #[serde(default)]
-    pub resistive: ResistiveSection,
-    /// `[trajectory]`.
-    pub trajectory: TrajectorySection,
-    /// `[initial]`.
-    #[serde(default)]
-    pub initial: InitialSection,
-    /// `[sensors]`.
-    #[serde(default)]
-    pub sensors: SensorSection,
-    /// `[metrics]`.
-    #[serde(default)]
-    pub metrics: MetricsSection,
-    /// `[reference]`: published figures, keyed by metric name, printed beside the results.
-    #[serde(default)]
-    pub reference: BTreeMap<String, f64>,
+crate::scenario_file! {
+    /// The whole file.
+    pub struct CableLegFile {
+        /// `[model]`.
+        pub model: ModelSection,
+        /// `[controller]`.
+        pub controller: ControllerSection,
+        /// `[[cables]]`, four of them: two on the thigh, then two on the shank.
+        pub cables: Vec<CableSection>,
+        /// `[patient]`.
+        #[serde(default)]
+        pub patient: PatientSection,
+        /// `[resistive]`.
+        #[serde(default)]
+        pub resistive: ResistiveSection,
+        /// `[trajectory]`.
+        pub trajectory: TrajectorySection,
+        /// `[initial]`.
+        #[serde(default)]
+        pub initial: InitialSection,
+        /// `[sensors]`.
+        #[serde(default)]
+        pub sensors: SensorSection,
+        /// `[metrics]`.
+        #[serde(default)]
+        pub metrics: MetricsSection,
+        /// `[reference]`: published figures, keyed by metric name, printed beside the results.
+        #[serde(default)]
+        pub reference: BTreeMap<String, f64>,
+    }
 }
 
 /// `[model]`.

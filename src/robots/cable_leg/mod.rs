@@ -44,7 +44,6 @@ pub use run::RecordedInputs;
 pub use setup::{analytic_model, CableRef, Setup};
 
 use crate::error::Result;
-use crate::model::PlanarModel;
 use crate::robots::{Prepared, Robot, RunOutput};
 use crate::scenario::Scenario;
 use crate::trace::TraceSink;
@@ -61,12 +60,8 @@ impl Robot for CableLeg {
         Ok(Box::new(Setup::new(scenario)?))
     }
 
-    fn has_analytic_model(&self) -> bool {
-        true
-    }
-
-    fn validate(&self, scenario: &Scenario) -> Result<(crate::validate::Report, PlanarModel)> {
-        validate::run(scenario)
+    fn validator(&self) -> Option<crate::robots::Validator> {
+        Some(validate::run)
     }
 
     fn forget_kept(&self) {

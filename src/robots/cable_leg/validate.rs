@@ -15,7 +15,7 @@ use super::{analytic_model, Setup};
 use crate::error::Result;
 use crate::model::PlanarModel;
 use crate::physics::World;
-use crate::scenario::{Meta, PhysicsSection, RecordSection, Scenario};
+use crate::scenario::Scenario;
 use crate::validate::{
     validate, AnalyticModel, Experiment, PrintedEntry, Quantity, Report, StateFn,
 };
@@ -23,22 +23,14 @@ use nalgebra::{DMatrix, DVector, Vector2, Vector4};
 use rand::{Rng, SeedableRng};
 use serde::Deserialize;
 
-/// A validate scenario of the cable leg.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ValidateFile {
-    /// `[scenario]`.
-    pub scenario: Meta,
-    /// `[physics]`.
-    #[serde(default)]
-    pub physics: PhysicsSection,
-    /// `[record]`.
-    #[serde(default)]
-    pub record: RecordSection,
-    /// `[model]` (free swing; a replay takes the replayed scenario's model).
-    pub model: Option<ModelSection>,
-    /// `[validate]`.
-    pub validate: ValidateSection,
+crate::scenario_file! {
+    /// A validate scenario of the cable leg.
+    pub struct ValidateFile {
+        /// `[model]` (free swing; a replay takes the replayed scenario's model).
+        pub model: Option<ModelSection>,
+        /// `[validate]`.
+        pub validate: ValidateSection,
+    }
 }
 
 fn yes() -> bool {

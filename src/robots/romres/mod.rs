@@ -30,7 +30,6 @@ pub mod validate;
 pub use setup::Setup;
 
 use crate::error::Result;
-use crate::model::PlanarModel;
 use crate::robots::{Prepared, Robot, RunOutput};
 use crate::scenario::Scenario;
 use crate::trace::TraceSink;
@@ -47,12 +46,8 @@ impl Robot for Romres {
         Ok(Box::new(Setup::new(scenario)?))
     }
 
-    fn has_analytic_model(&self) -> bool {
-        true
-    }
-
-    fn validate(&self, scenario: &Scenario) -> Result<(crate::validate::Report, PlanarModel)> {
-        validate::run(scenario)
+    fn validator(&self) -> Option<crate::robots::Validator> {
+        Some(validate::run)
     }
 }
 

@@ -24,26 +24,18 @@ use crate::error::Result;
 use crate::model::PlanarModel;
 use crate::physics::force::ElasticCable;
 use crate::physics::World;
-use crate::scenario::{Meta, PhysicsSection, RecordSection, Scenario};
+use crate::scenario::Scenario;
 use crate::validate::{validate, Experiment, Mismatch, Report};
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
 use serde::Deserialize;
 
-/// A validate scenario of ROMRES.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ValidateFile {
-    /// `[scenario]` (its `duration_s` is the replay's).
-    pub scenario: Meta,
-    /// `[physics]` of the replay.
-    #[serde(default)]
-    pub physics: PhysicsSection,
-    /// `[record]`.
-    #[serde(default)]
-    pub record: RecordSection,
-    /// `[validate]`.
-    pub validate: ValidateSection,
+crate::scenario_file! {
+    /// A validate scenario of ROMRES.
+    pub struct ValidateFile {
+        /// `[validate]`.
+        pub validate: ValidateSection,
+    }
 }
 
 /// `[validate]`.
