@@ -398,11 +398,24 @@ fn the_appendix_b_table_has_the_papers_columns_and_rows() {
         "{:?}",
         &rows[..2]
     );
-    // No field prints as a negative zero.
+    // No field prints as a negative zero: the subject's elevator 2 sits at the bottom of its
+    // travel (H2 = 0, a hair below in the engine) for part of the cycle.
+    let subject = common::repo("scenarios/romres_subject_passive.toml");
+    let prepared_subject =
+        rehabsim::robots::prepare(&Scenario::load(&subject, &[]).unwrap()).unwrap();
+    let subject_table = prepared_subject
+        .table(run("romres_subject_passive", &[]))
+        .unwrap();
+    assert!(subject_table.contains(",0.0\n"), "H2 never at 0");
+    let negative_zero = |f: &str| {
+        f.strip_prefix('-')
+            .is_some_and(|r| !r.is_empty() && r.chars().all(|c| c == '0' || c == '.'))
+    };
     assert!(
-        rows.iter()
-            .flatten()
-            .all(|v| !(*v == 0.0 && v.is_sign_negative())),
+        !subject_table
+            .lines()
+            .flat_map(|l| l.split(','))
+            .any(negative_zero),
         "a -0 in the table"
     );
     // The limb angle column stays within the exercise range (2 deg margin).
