@@ -35,6 +35,9 @@ pub enum Command {
     Sweep(SweepArgs),
     /// Merge the shard files of a sharded sweep into the outputs of an unsharded one.
     SweepMerge(MergeArgs),
+    /// Synthesise the six-bar gait trainer's linkage to normative gait: write its URDF and a
+    /// JSON report of every case searched.
+    SynthSixbar(crate::robots::sixbar::command::SynthArgs),
 }
 
 /// Arguments of `compare`.
@@ -158,6 +161,7 @@ pub fn main() -> ExitCode {
         Command::Compare(args) => compare(&args),
         Command::Sweep(args) => sweep(&args),
         Command::SweepMerge(args) => sweep_merge(&args),
+        Command::SynthSixbar(args) => crate::robots::sixbar::command::synth(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -9,6 +9,7 @@
 
 pub mod cable_leg;
 pub mod romres;
+pub mod sixbar;
 
 use crate::error::Result;
 use crate::metrics::Metrics;
