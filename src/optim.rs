@@ -6,7 +6,9 @@
 //! step size fits every parameter whatever its unit. A cost may be `+∞` or NaN for a point
 //! that cannot be evaluated; such points rank last.
 
-use basin::{BoundedCmaEs, BoxBounds, Constrained, ConstraintSet, CostFunction, DenseMatrix, Executor};
+use basin::{
+    BoundedCmaEs, BoxBounds, Constrained, ConstraintSet, CostFunction, DenseMatrix, Executor,
+};
 use std::convert::Infallible;
 
 /// One bounded search: where it starts, how far it looks, how long, and its seed.
@@ -79,16 +81,25 @@ pub fn minimize(cost: impl Fn(&[f64]) -> f64, search: &Search) -> Result<Minimum
     for i in 0..n {
         let (lo, hi, x) = (search.lower[i], search.upper[i], search.start[i]);
         if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-            return Err(format!("parameter {i}: bounds [{lo}, {hi}] must be finite with lower < upper"));
+            return Err(format!(
+                "parameter {i}: bounds [{lo}, {hi}] must be finite with lower < upper"
+            ));
         }
         if !(lo..=hi).contains(&x) {
             return Err(format!("parameter {i}: start {x} is outside [{lo}, {hi}]"));
         }
     }
     if !(search.step_fraction > 0.0 && search.step_fraction <= 1.0) {
-        return Err(format!("step fraction {} must be in (0, 1]", search.step_fraction));
+        return Err(format!(
+            "step fraction {} must be in (0, 1]",
+            search.step_fraction
+        ));
     }
-    let scaled = Scaled { cost: &cost, lower: &search.lower, upper: &search.upper };
+    let scaled = Scaled {
+        cost: &cost,
+        lower: &search.lower,
+        upper: &search.upper,
+    };
     let start: Vec<f64> = (0..n)
         .map(|i| (search.start[i] - search.lower[i]) / (search.upper[i] - search.lower[i]))
         .collect();
@@ -108,7 +119,11 @@ pub fn minimize(cost: impl Fn(&[f64]) -> f64, search: &Search) -> Result<Minimum
         .selected_record()
         .ok_or_else(|| "the optimiser returned no point".to_string())?;
     let cost = best.cost.unwrap_or(f64::INFINITY);
-    Ok(Minimum { x: unscale(&best.param, &search.lower, &search.upper), cost, evaluations })
+    Ok(Minimum {
+        x: unscale(&best.param, &search.lower, &search.upper),
+        cost,
+        evaluations,
+    })
 }
 
 #[cfg(test)]
@@ -129,9 +144,13 @@ mod tests {
 
     #[test]
     fn finds_a_shifted_minimum_in_the_callers_units_and_repeats_with_its_seed() {
-        let f = |x: &[f64]| (x[0] - 1.5).powi(2) + 10.0 * (x[1] - 0.25).powi(2) + (x[2] - 20.0).abs();
+        let f =
+            |x: &[f64]| (x[0] - 1.5).powi(2) + 10.0 * (x[1] - 0.25).powi(2) + (x[2] - 20.0).abs();
         let a = minimize(f, &search(7)).unwrap();
-        assert!((a.x[0] - 1.5).abs() < 1e-3 && (a.x[1] - 0.25).abs() < 1e-3, "{a:?}");
+        assert!(
+            (a.x[0] - 1.5).abs() < 1e-3 && (a.x[1] - 0.25).abs() < 1e-3,
+            "{a:?}"
+        );
         assert!((a.x[2] - 20.0).abs() < 1e-2, "{a:?}");
         assert!(a.evaluations > 100);
         assert_eq!(a, minimize(f, &search(7)).unwrap());
@@ -150,7 +169,10 @@ mod tests {
             }
         };
         let m = minimize(f, &search(3)).unwrap();
-        assert!(m.x[0] >= 0.0 && m.x[0] < 0.05 && m.x[1] <= 1.0 && m.x[1] > 0.95, "{m:?}");
+        assert!(
+            m.x[0] >= 0.0 && m.x[0] < 0.05 && m.x[1] <= 1.0 && m.x[1] > 0.95,
+            "{m:?}"
+        );
         assert!((m.x[2] - 10.0).abs() < 0.05, "{m:?}");
     }
 

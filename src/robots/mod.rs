@@ -112,7 +112,7 @@ pub fn published(reference: &std::collections::BTreeMap<String, f64>) -> Vec<(St
 }
 
 /// Every robot this build knows: one line per robot.
-pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg, &romres::Romres];
+pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg, &romres::Romres, &sixbar::Sixbar];
 
 /// Names of the robots this build knows.
 pub fn names() -> Vec<&'static str> {

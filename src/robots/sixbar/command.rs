@@ -19,10 +19,10 @@ pub struct SynthArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Seeded starts per case (crank direction × branch of C × branch of H: 8 cases).
-    #[arg(long, default_value_t = 6)]
+    #[arg(long, default_value_t = 8)]
     pub restarts: usize,
     /// CMA-ES generations per start.
-    #[arg(long, default_value_t = 1500)]
+    #[arg(long, default_value_t = 1000)]
     pub generations: u64,
     /// Gait CSV with the columns gait_pct, thigh_global_est_deg, knee_flex_mean_deg
     /// (default: the bundled normative gait, assets/gait_normative_cgm23.csv).
@@ -47,7 +47,10 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
     let gait = match &args.gait {
         None => Gait::normative(),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|source| Error::Read { path: p.clone(), source })?;
+            let text = std::fs::read_to_string(p).map_err(|source| Error::Read {
+                path: p.clone(),
+                source,
+            })?;
             Gait::parse(&text, &p.display().to_string())?
         }
     };
@@ -60,7 +63,10 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         .filter(|v: &Vec<f64>| v.len() == 2)
         .ok_or_else(|| Error::Scenario {
             file: "synth-sixbar".into(),
-            message: format!("--transmission-deg: '{}' must be MIN,MAX in degrees", args.transmission_deg),
+            message: format!(
+                "--transmission-deg: '{}' must be MIN,MAX in degrees",
+                args.transmission_deg
+            ),
         })?;
     let constraints = Constraints {
         max_crank_pivot_from_hip_m: args.max_crank_pivot_m,
@@ -73,8 +79,16 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
     constraints.check()?;
     // Fail on an unwritable output before the search, not after it.
     let out = AtomicFile::new(&args.out)?;
-    let report = args.report.as_ref().map(|p| AtomicFile::new(p)).transpose()?;
-    let effort = Effort { seed: args.seed, restarts: args.restarts, generations: args.generations };
+    let report = args
+        .report
+        .as_ref()
+        .map(|p| AtomicFile::new(p))
+        .transpose()?;
+    let effort = Effort {
+        seed: args.seed,
+        restarts: args.restarts,
+        generations: args.generations,
+    };
     let start = std::time::Instant::now();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let total = 8 * args.restarts;
@@ -110,9 +124,17 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
             "cases": s.cases,
             "elapsed_s": start.elapsed().as_secs_f64(),
         });
-        r.write_all(serde_json::to_string_pretty(&json).expect("serialisable").as_bytes())?;
+        r.write_all(
+            serde_json::to_string_pretty(&json)
+                .expect("serialisable")
+                .as_bytes(),
+        )?;
     }
-    eprintln!("wrote {} in {:.1} s", args.out.display(), start.elapsed().as_secs_f64());
+    eprintln!(
+        "wrote {} in {:.1} s",
+        args.out.display(),
+        start.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 

@@ -191,12 +191,38 @@ impl Design {
             h: h[i],
             k: k[i],
         };
-        Some(Kinematics { x: pick(0), dx: pick(1), ddx: pick(2) })
+        Some(Kinematics {
+            x: pick(0),
+            dx: pick(1),
+            ddx: pick(2),
+        })
     }
 
-    /// Every joint at crank angle θ.
+    /// Every joint at crank angle θ (positions only: the synthesis' inner loop).
     pub fn pose(&self, theta: f64) -> Option<Pose> {
-        self.kinematics(theta).map(|k| k.x)
+        let (s, c) = theta.sin_cos();
+        let d = [self.a[0] + self.crank_m * c, self.a[1] + self.crank_m * s];
+        let cp = dyad(d, self.coupler_m, self.b, self.rocker_m, self.branch_c)?;
+        let u = sub(cp, d);
+        let phi = u[1].atan2(u[0]);
+        let e = rot(self.e_in_coupler, phi);
+        let e = [d[0] + e[0], d[1] + e[1]];
+        let h = dyad([0.0, 0.0], self.thigh_m, e, self.shank_he_m, self.branch_h)?;
+        let v = sub(e, h);
+        let k = rot(
+            [self.shank_hk_m, 0.0],
+            self.ankle_offset_rad + v[1].atan2(v[0]),
+        );
+        Some(Pose {
+            a: self.a,
+            b: self.b,
+            g: [0.0, 0.0],
+            d,
+            c: cp,
+            e,
+            h,
+            k: [h[0] + k[0], h[1] + k[1]],
+        })
     }
 
     /// The transmission angles (rad) at C (between CD and CB) and at H (between HG and HE).
@@ -213,9 +239,11 @@ impl Design {
         let thigh = angle_from_vertical(pose.g, pose.h);
         let shank = angle_from_vertical(pose.h, pose.k);
         let knee = thigh - shank;
-        (thigh, (knee + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI)
+        (
+            thigh,
+            (knee + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI,
+        )
     }
-
 }
 
 #[cfg(test)]
@@ -282,6 +310,23 @@ mod tests {
         assert!(worst < 1e-12, "{worst}");
         assert!(rate_err < 1e-8, "{rate_err}");
         assert!(acc_err < 1e-4, "{acc_err}");
+    }
+
+    #[test]
+    fn the_positions_only_pose_is_the_kinematics_pose() {
+        let d = sample();
+        for i in 0..100 {
+            let th = 0.0628 * i as f64;
+            let (a, b) = (d.pose(th).unwrap(), d.kinematics(th).unwrap().x);
+            for (p, q) in a
+                .link_pins()
+                .iter()
+                .flatten()
+                .zip(b.link_pins().iter().flatten())
+            {
+                assert!(dist(*p, *q) < 1e-14, "{th}: {p:?} {q:?}");
+            }
+        }
     }
 
     #[test]

@@ -9,7 +9,54 @@
 //! - [`model`]: the design read back from a URDF, and the analytic 1-DOF model (Eqs. 6–8).
 
 pub mod command;
+pub mod controller;
 pub mod geometry;
 pub mod model;
+pub mod recording;
+pub mod run;
+pub mod setup;
 pub mod synthesis;
 pub mod urdf;
+pub mod validate;
+
+pub use setup::Setup;
+
+use crate::error::Result;
+use crate::robots::{Prepared, Robot, RunOutput};
+use crate::scenario::Scenario;
+use crate::trace::TraceSink;
+
+/// The six-bar gait trainer in the robot registry.
+pub struct Sixbar;
+
+impl Robot for Sixbar {
+    fn name(&self) -> &'static str {
+        "sixbar"
+    }
+
+    fn prepare(&self, scenario: &Scenario) -> Result<Box<dyn Prepared>> {
+        Ok(Box::new(Setup::new(scenario)?))
+    }
+
+    fn validator(&self) -> Option<crate::robots::Validator> {
+        Some(validate::run)
+    }
+}
+
+impl Prepared for Setup {
+    fn record_by_default(&self) -> bool {
+        self.file.record.enabled
+    }
+
+    fn reference(&self) -> Vec<(String, f64)> {
+        crate::robots::published(&self.file.reference)
+    }
+
+    fn metric_names(&self) -> Vec<String> {
+        run::metric_names()
+    }
+
+    fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
+        Setup::run(self, keep_trace, sink)
+    }
+}

@@ -63,7 +63,13 @@ pub struct Linkage {
 }
 
 /// The joint names the six-bar's URDF must have, as [`LINKS`].
-pub const JOINTS: [&str; 5] = ["crank_joint", "coupler_joint", "rocker_joint", "hip_joint", "knee_joint"];
+pub const JOINTS: [&str; 5] = [
+    "crank_joint",
+    "coupler_joint",
+    "rocker_joint",
+    "hip_joint",
+    "knee_joint",
+];
 
 fn angle(v: P2) -> f64 {
     v[1].atan2(v[0])
@@ -89,7 +95,10 @@ impl Linkage {
     /// loops `close_C`, `close_E`. The pose at q = 0 is heel strike; the crank's axis sign is
     /// the direction the gait advances.
     pub fn from_model(model: &PlanarModel, g_mps2: f64) -> Result<Linkage> {
-        let err = |m: String| Error::Urdf { file: model.source.clone(), message: m };
+        let err = |m: String| Error::Urdf {
+            file: model.source.clone(),
+            message: m,
+        };
         let find = |what: &str, name: &str, i: Option<usize>| {
             i.ok_or_else(|| err(format!("the six-bar needs a {what} named '{name}'")))
         };
@@ -100,7 +109,13 @@ impl Linkage {
             links[k] = find("link", LINKS[k], model.link_index(LINKS[k]))?;
         }
         let frame = |name: &str| find("frame", name, model.frame_index(name));
-        let lp = |name: &str| find("loop", name, model.loops.iter().position(|l| l.name == name));
+        let lp = |name: &str| {
+            find(
+                "loop",
+                name,
+                model.loops.iter().position(|l| l.name == name),
+            )
+        };
         let index = Indices {
             joints,
             links,
@@ -114,7 +129,11 @@ impl Linkage {
         };
         let origin = |k: usize| x[links[k]].translation;
         let (a, d, b, g, h) = (origin(0), origin(1), origin(2), origin(3), origin(4));
-        let (c, e, k) = (at_frame("coupler_C")?, at_frame("coupler_E")?, at_frame("ankle")?);
+        let (c, e, k) = (
+            at_frame("coupler_C")?,
+            at_frame("coupler_E")?,
+            at_frame("ankle")?,
+        );
         for (name, p) in [("rocker_C", c), ("shank_E", e)] {
             let q = at_frame(name)?;
             if len(sub(p, q)) > 1e-6 {
@@ -122,7 +141,9 @@ impl Linkage {
             }
         }
         if len(g) > 1e-9 {
-            return Err(err("hip_joint must be at the world origin (the hip G)".into()));
+            return Err(err(
+                "hip_joint must be at the world origin (the hip G)".into()
+            ));
         }
         let sign = match model.joints[joints[0]].kind {
             crate::model::JointKind::Revolute { planar_sign } => planar_sign,
@@ -146,7 +167,9 @@ impl Linkage {
             branch_c: side(d, b, c),
             branch_h: side(g, e, h),
         };
-        let pose = design.pose(design.crank_at_heel_strike_rad).ok_or_else(|| err("the six-bar does not assemble at heel strike".into()))?;
+        let pose = design
+            .pose(design.crank_at_heel_strike_rad)
+            .ok_or_else(|| err("the six-bar does not assemble at heel strike".into()))?;
         let pins = pose.link_pins();
         let mut bodies = vec![];
         for kk in 0..5 {
@@ -159,7 +182,12 @@ impl Linkage {
                 com_in_pins: to_local(sub(com, pins[kk][0]), phi),
             });
         }
-        Ok(Linkage { design, bodies: bodies.try_into().expect("five"), index, g_mps2 })
+        Ok(Linkage {
+            design,
+            bodies: bodies.try_into().expect("five"),
+            index,
+            g_mps2,
+        })
     }
 
     /// The geometric crank angle (of AD from +x) at crank coordinate q.
@@ -172,7 +200,9 @@ impl Linkage {
         let mut k = self.design.kinematics(self.crank_angle(q))?;
         let s = self.design.crank_direction;
         for p in [&mut k.dx] {
-            for v in [&mut p.a, &mut p.b, &mut p.g, &mut p.d, &mut p.c, &mut p.e, &mut p.h, &mut p.k] {
+            for v in [
+                &mut p.a, &mut p.b, &mut p.g, &mut p.d, &mut p.c, &mut p.e, &mut p.h, &mut p.k,
+            ] {
                 *v = [s * v[0], s * v[1]];
             }
         }
@@ -194,7 +224,8 @@ impl Linkage {
             let w = cr(r, sub(p1[1], p0[1])) / l2;
             let al = cr(r, sub(p1[2], p0[2])) / l2;
             i += b.mass_kg * (c[1][0].powi(2) + c[1][1].powi(2)) + b.inertia_kgm2 * w * w;
-            di += 2.0 * (b.mass_kg * (c[1][0] * c[2][0] + c[1][1] * c[2][1]) + b.inertia_kgm2 * w * al);
+            di += 2.0
+                * (b.mass_kg * (c[1][0] * c[2][0] + c[1][1] * c[2][1]) + b.inertia_kgm2 * w * al);
             dv += b.mass_kg * self.g_mps2 * c[1][1];
         }
         Some((i, di, dv))
@@ -243,7 +274,13 @@ impl Linkage {
         let phi: Vec<f64> = (0..5).map(|k| dphi(&l[k], &l0[k])).collect();
         // The crank's coordinate is q itself (it may exceed a turn); the others are relative
         // angles: coupler to crank, shank to thigh.
-        Some([q, phi[1] - self.design.crank_direction * q, phi[2], phi[3], phi[4] - phi[3]])
+        Some([
+            q,
+            phi[1] - self.design.crank_direction * q,
+            phi[2],
+            phi[3],
+            phi[4] - phi[3],
+        ])
     }
 
     /// Every tree joint's rate at (q, q̇), as [`Linkage::joint_positions`].
@@ -256,7 +293,13 @@ impl Linkage {
             (r[0] * dr[1] - r[1] * dr[0]) / (r[0] * r[0] + r[1] * r[1])
         };
         let s = self.design.crank_direction;
-        Some([qd, (w(1) - s) * qd, w(2) * qd, w(3) * qd, (w(4) - w(3)) * qd])
+        Some([
+            qd,
+            (w(1) - s) * qd,
+            w(2) * qd,
+            w(3) * qd,
+            (w(4) - w(3)) * qd,
+        ])
     }
 
     /// The pose at crank coordinate q.

@@ -8,7 +8,7 @@
 //! dyad): every one of the eight cases is searched from several seeded starts with bounded
 //! CMA-ES ([`crate::optim`]) and the best feasible design wins.
 //!
-//! Constraints, checked at 720 crank angles over the whole turn: both dyads assemble (the
+//! Constraints, checked at 360 crank angles (every degree) over the whole turn: both dyads assemble (the
 //! crank turns fully); both transmission angles stay within their band, which also keeps each
 //! dyad away from its singular (folded) position, so it cannot change branch; A lies within
 //! the pivot radius of the hip. The thigh link is of adult thigh length and the ankle at adult
@@ -50,8 +50,13 @@ impl Gait {
     /// [`PHASE_COLUMN`], [`THIGH_COLUMN`] and [`KNEE_COLUMN`]. A row at 100 % repeats 0 % and
     /// is dropped. `file` names the source in errors.
     pub fn parse(text: &str, file: &str) -> Result<Gait> {
-        let err = |message: String| Error::Scenario { file: file.to_string(), message };
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
+        let err = |message: String| Error::Scenario {
+            file: file.to_string(),
+            message,
+        };
+        let mut lines = text
+            .lines()
+            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
         let header: Vec<&str> = lines
             .next()
             .ok_or_else(|| err("no header line: expected a CSV with a header".into()))?
@@ -68,7 +73,11 @@ impl Gait {
             })
         };
         let (ip, it, ik) = (col(PHASE_COLUMN)?, col(THIGH_COLUMN)?, col(KNEE_COLUMN)?);
-        let mut g = Gait { phase: vec![], thigh: vec![], knee: vec![] };
+        let mut g = Gait {
+            phase: vec![],
+            thigh: vec![],
+            knee: vec![],
+        };
         for (n, line) in lines.enumerate() {
             let cells: Vec<&str> = line.split(',').map(str::trim).collect();
             let num = |i: usize, name: &str| -> Result<f64> {
@@ -76,14 +85,25 @@ impl Gait {
                     .get(i)
                     .and_then(|c| c.parse::<f64>().ok())
                     .filter(|v| v.is_finite())
-                    .ok_or_else(|| err(format!("data row {}: column '{name}' is not a number", n + 1)))
+                    .ok_or_else(|| {
+                        err(format!(
+                            "data row {}: column '{name}' is not a number",
+                            n + 1
+                        ))
+                    })
             };
             let pct = num(ip, PHASE_COLUMN)?;
             if !(0.0..=100.0).contains(&pct) {
-                return Err(err(format!("data row {}: {PHASE_COLUMN} {pct} is outside [0, 100]", n + 1)));
+                return Err(err(format!(
+                    "data row {}: {PHASE_COLUMN} {pct} is outside [0, 100]",
+                    n + 1
+                )));
             }
             if g.phase.last().is_some_and(|&p| pct / 100.0 <= p) {
-                return Err(err(format!("data row {}: {PHASE_COLUMN} must increase", n + 1)));
+                return Err(err(format!(
+                    "data row {}: {PHASE_COLUMN} must increase",
+                    n + 1
+                )));
             }
             if pct >= 100.0 {
                 continue;
@@ -93,14 +113,18 @@ impl Gait {
             g.knee.push(num(ik, KNEE_COLUMN)?.to_radians());
         }
         if g.phase.len() < 20 {
-            return Err(err(format!("{} samples over the stride; at least 20 are needed", g.phase.len())));
+            return Err(err(format!(
+                "{} samples over the stride; at least 20 are needed",
+                g.phase.len()
+            )));
         }
         Ok(g)
     }
 
     /// The bundled normative gait.
     pub fn normative() -> Gait {
-        Gait::parse(NORMATIVE_GAIT, "assets/gait_normative_cgm23.csv").expect("the bundled gait parses")
+        Gait::parse(NORMATIVE_GAIT, "assets/gait_normative_cgm23.csv")
+            .expect("the bundled gait parses")
     }
 
     /// Thigh and knee (rad) at a gait fraction, interpolated linearly and periodically.
@@ -108,8 +132,16 @@ impl Gait {
         let f = fraction.rem_euclid(1.0);
         let n = self.phase.len();
         let i = self.phase.partition_point(|&p| p <= f).saturating_sub(1);
-        let (j, p1) = if i + 1 < n { (i + 1, self.phase[i + 1]) } else { (0, 1.0 + self.phase[0]) };
-        let w = if p1 > self.phase[i] { (f - self.phase[i]) / (p1 - self.phase[i]) } else { 0.0 };
+        let (j, p1) = if i + 1 < n {
+            (i + 1, self.phase[i + 1])
+        } else {
+            (0, 1.0 + self.phase[0])
+        };
+        let w = if p1 > self.phase[i] {
+            (f - self.phase[i]) / (p1 - self.phase[i])
+        } else {
+            0.0
+        };
         (
             self.thigh[i] + w * (self.thigh[j] - self.thigh[i]),
             self.knee[i] + w * (self.knee[j] - self.knee[i]),
@@ -168,7 +200,10 @@ impl Constraints {
         pos("max-crank-pivot-m", self.max_crank_pivot_from_hip_m)?;
         pos("max-rocker-pivot-m", self.max_rocker_pivot_from_hip_m)?;
         pos("shank-m", self.shank_m)?;
-        let (lo, hi) = (self.transmission_min_rad.to_degrees(), self.transmission_max_rad.to_degrees());
+        let (lo, hi) = (
+            self.transmission_min_rad.to_degrees(),
+            self.transmission_max_rad.to_degrees(),
+        );
         if !(lo > 0.0 && lo < 90.0 && hi > 90.0 && hi < 180.0) {
             return Err(err(
                 "transmission-deg",
@@ -176,7 +211,10 @@ impl Constraints {
             ));
         }
         if !(self.thigh_m.0 > 0.0 && self.thigh_m.0 < self.thigh_m.1) {
-            return Err(err("thigh-m", format!("range {:?} must be positive and increasing", self.thigh_m)));
+            return Err(err(
+                "thigh-m",
+                format!("range {:?} must be positive and increasing", self.thigh_m),
+            ));
         }
         Ok(())
     }
@@ -217,7 +255,11 @@ impl Case {
         for d in [1.0, -1.0] {
             for c in [1.0, -1.0] {
                 for h in [1.0, -1.0] {
-                    v.push(Case { crank_direction: d, branch_c: c, branch_h: h });
+                    v.push(Case {
+                        crank_direction: d,
+                        branch_c: c,
+                        branch_h: h,
+                    });
                 }
             }
         }
@@ -228,7 +270,11 @@ impl Case {
         let sgn = |x: f64| if x > 0.0 { '+' } else { '-' };
         format!(
             "{} C{} H{}",
-            if self.crank_direction > 0.0 { "ccw" } else { "cw" },
+            if self.crank_direction > 0.0 {
+                "ccw"
+            } else {
+                "cw"
+            },
             sgn(self.branch_c),
             sgn(self.branch_h)
         )
@@ -238,7 +284,21 @@ impl Case {
 fn bounds(c: &Constraints) -> (Vec<f64>, Vec<f64>) {
     let l = c.max_link_m;
     (
-        vec![0.0, -PI, 0.05, -PI, 0.02, 0.05, 0.05, -l, -l, c.thigh_m.0, 0.05, -PI, -PI],
+        vec![
+            0.0,
+            -PI,
+            0.05,
+            -PI,
+            0.02,
+            0.05,
+            0.05,
+            -l,
+            -l,
+            c.thigh_m.0,
+            0.05,
+            -PI,
+            -PI,
+        ],
         vec![
             c.max_crank_pivot_from_hip_m,
             PI,
@@ -293,7 +353,7 @@ pub struct Evaluation {
     pub transmission_c_deg: (f64, f64),
     /// The same at H (deg).
     pub transmission_h_deg: (f64, f64),
-    /// Crank angles (of 720) at which a dyad does not assemble.
+    /// Crank angles (of 360) at which a dyad does not assemble.
     pub unassembled: usize,
     /// Degrees by which the worst transmission angle leaves its band (0 when inside).
     pub transmission_violation_deg: f64,
@@ -302,7 +362,7 @@ pub struct Evaluation {
 }
 
 /// Samples of the whole turn the constraints are checked at.
-pub const TURN_SAMPLES: usize = 720;
+pub const TURN_SAMPLES: usize = 360;
 
 /// Evaluates a design against the gait and the constraints.
 pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
@@ -322,7 +382,10 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
     for i in 0..gait.phase.len() {
         if let Some(p) = d.pose(d.crank_angle(gait.phase[i])) {
             let (t, k) = Design::leg_angles(&p);
-            let (et, ek) = ((t - gait.thigh[i]).to_degrees(), (k - gait.knee[i]).to_degrees());
+            let (et, ek) = (
+                (t - gait.thigh[i]).to_degrees(),
+                (k - gait.knee[i]).to_degrees(),
+            );
             st += et * et;
             sk += ek * ek;
             mt = mt.max(et.abs());
@@ -338,15 +401,29 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
     let deg = |x: (f64, f64)| (x.0.to_degrees(), x.1.to_degrees());
     let nn = n.max(1) as f64;
     Evaluation {
-        thigh_rms_err_deg: if n > 0 { (st / nn).sqrt() } else { f64::INFINITY },
+        thigh_rms_err_deg: if n > 0 {
+            (st / nn).sqrt()
+        } else {
+            f64::INFINITY
+        },
         thigh_max_err_deg: if n > 0 { mt } else { f64::INFINITY },
-        knee_rms_err_deg: if n > 0 { (sk / nn).sqrt() } else { f64::INFINITY },
+        knee_rms_err_deg: if n > 0 {
+            (sk / nn).sqrt()
+        } else {
+            f64::INFINITY
+        },
         knee_max_err_deg: if n > 0 { mk } else { f64::INFINITY },
         transmission_c_deg: deg(tc),
         transmission_h_deg: deg(th),
         unassembled,
-        transmission_violation_deg: if unassembled == 0 { viol } else { f64::INFINITY },
-        feasible: unassembled == 0 && viol <= 0.0 && d.a[0].hypot(d.a[1]) <= c.max_crank_pivot_from_hip_m,
+        transmission_violation_deg: if unassembled == 0 {
+            viol
+        } else {
+            f64::INFINITY
+        },
+        feasible: unassembled == 0
+            && viol <= 0.0
+            && d.a[0].hypot(d.a[1]) <= c.max_crank_pivot_from_hip_m,
     }
 }
 
@@ -428,14 +505,19 @@ pub fn synthesise(
     }
     let (lower, upper) = bounds(c);
     let cases = Case::all();
-    let jobs: Vec<(usize, usize)> =
-        (0..cases.len()).flat_map(|k| (0..effort.restarts).map(move |r| (k, r))).collect();
+    let jobs: Vec<(usize, usize)> = (0..cases.len())
+        .flat_map(|k| (0..effort.restarts).map(move |r| (k, r)))
+        .collect();
     let runs: Vec<std::result::Result<(usize, crate::optim::Minimum), String>> = jobs
         .par_iter()
         .map(|&(k, r)| {
             let seed = start_seed(effort.seed, k, r);
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
-            let start: Vec<f64> = lower.iter().zip(&upper).map(|(lo, hi)| rng.random_range(*lo..*hi)).collect();
+            let start: Vec<f64> = lower
+                .iter()
+                .zip(&upper)
+                .map(|(lo, hi)| rng.random_range(*lo..*hi))
+                .collect();
             let search = Search {
                 lower: lower.clone(),
                 upper: upper.clone(),
@@ -447,7 +529,13 @@ pub fn synthesise(
             };
             let case = cases[k];
             let m = minimize(|x| cost(&evaluate(&design(x, case, c), gait, c)), &search)?;
-            progress(&format!("{} start {}/{}: cost {:.3}", case.label(), r + 1, effort.restarts, m.cost));
+            progress(&format!(
+                "{} start {}/{}: cost {:.3}",
+                case.label(),
+                r + 1,
+                effort.restarts,
+                m.cost
+            ));
             Ok((k, m))
         })
         .collect();
@@ -473,7 +561,10 @@ pub fn synthesise(
             s.evaluations = evaluations;
         }
     }
-    let cases: Vec<CaseResult> = results.into_iter().map(|r| r.expect("every case ran")).collect();
+    let cases: Vec<CaseResult> = results
+        .into_iter()
+        .map(|r| r.expect("every case ran"))
+        .collect();
     let winner = (0..cases.len())
         .min_by(|&i, &j| cases[i].cost.total_cmp(&cases[j].cost))
         .expect("eight cases");
@@ -483,7 +574,10 @@ pub fn synthesise(
 /// How far a design is inside each constraint (positive: met with room to spare).
 pub fn margins(r: &CaseResult, c: &Constraints) -> serde_json::Value {
     let e = &r.evaluation;
-    let (lo, hi) = (c.transmission_min_rad.to_degrees(), c.transmission_max_rad.to_degrees());
+    let (lo, hi) = (
+        c.transmission_min_rad.to_degrees(),
+        c.transmission_max_rad.to_degrees(),
+    );
     serde_json::json!({
         "crank_pivot_from_hip_m": c.max_crank_pivot_from_hip_m - r.design.a[0].hypot(r.design.a[1]),
         "rocker_pivot_from_hip_m": c.max_rocker_pivot_from_hip_m - r.design.b[0].hypot(r.design.b[1]),

@@ -8,10 +8,19 @@
 //!
 //! Masses are an aluminium device: each link is built of rectangular bars between its pins
 //! (binary links one bar, ternary links the triangle of three), [`SECTION_M`] in section,
-//! [`DENSITY_KG_M3`]; each bar a slender rod (m l² / 12 about its middle).
+//! [`DENSITY_KG_M3`]; each bar a slender rod (m l² / 12 about its middle). The crank also
+//! carries the drive's reflected rotor inertia ([`REFLECTED_ROTOR_INERTIA_KGM2`]).
 
 use super::geometry::{Design, Pose, LINKS, P2};
 use std::fmt::Write;
+
+/// The crank motor's rotor inertia reflected through its gearbox onto the crank (kg·m²): a
+/// 5·10⁻⁶ kg·m² rotor behind 100:1, the size of motor that gives 120 N·m peak at the crank
+/// from about 1.2 N·m. Added to the crank link's own inertia. (Without it the crank link
+/// weighs 33 g against a 0.84 kg shank, and rapier's loop closures need about 100 solver
+/// iterations to carry a crank impulse through the linkage within 1 %: a real drive is never
+/// that light.)
+pub const REFLECTED_ROTOR_INERTIA_KGM2: f64 = 0.05;
 
 /// Bar section: 30 mm × 10 mm (m).
 pub const SECTION_M: (f64, f64) = (0.030, 0.010);
@@ -49,7 +58,9 @@ pub fn bar_inertia(pins: &[P2]) -> (f64, P2, f64) {
 
 /// The URDF of a design; `comment` goes at the top (what produced it).
 pub fn write(d: &Design, comment: &str) -> String {
-    let p: Pose = d.pose(d.crank_angle(0.0)).expect("a synthesised design assembles at heel strike");
+    let p: Pose = d
+        .pose(d.crank_angle(0.0))
+        .expect("a synthesised design assembles at heel strike");
     let pins = p.link_pins();
     let mut s = String::new();
     let _ = writeln!(s, r#"<?xml version="1.0"?>"#);
@@ -59,7 +70,11 @@ pub fn write(d: &Design, comment: &str) -> String {
     let xz = |v: P2| format!("{:.9} 0 {:.9}", v[0], v[1]);
     let sub = |a: P2, b: P2| [a[0] - b[0], a[1] - b[1]];
     // (joint, parent, link index, origin in the parent frame, crank-style axis)
-    let axis_crank = if d.crank_direction > 0.0 { "0 -1 0" } else { "0 1 0" };
+    let axis_crank = if d.crank_direction > 0.0 {
+        "0 -1 0"
+    } else {
+        "0 1 0"
+    };
     let joints = [
         ("crank_joint", "world", 0, p.a, axis_crank),
         ("coupler_joint", "crank", 1, sub(p.d, p.a), "0 -1 0"),
@@ -69,15 +84,29 @@ pub fn write(d: &Design, comment: &str) -> String {
     ];
     for (joint, parent, li, origin, axis) in joints {
         let name = LINKS[li];
-        let (m, com, i) = bar_inertia(&pins[li]);
+        let (m, com, mut i) = bar_inertia(&pins[li]);
+        if li == 0 {
+            i += REFLECTED_ROTOR_INERTIA_KGM2;
+        }
         let base = pins[li][0];
         let _ = writeln!(s, r#"  <joint name="{joint}" type="continuous">"#);
         let _ = writeln!(s, r#"    <parent link="{parent}"/><child link="{name}"/>"#);
-        let _ = writeln!(s, r#"    <origin xyz="{}" rpy="0 0 0"/><axis xyz="{axis}"/>"#, xz(origin));
+        let _ = writeln!(
+            s,
+            r#"    <origin xyz="{}" rpy="0 0 0"/><axis xyz="{axis}"/>"#,
+            xz(origin)
+        );
         let _ = writeln!(s, "  </joint>");
         let _ = writeln!(s, r#"  <link name="{name}">"#);
-        let _ = writeln!(s, r#"    <inertial><origin xyz="{}" rpy="0 0 0"/><mass value="{m:.9}"/>"#, xz(sub(com, base)));
-        let _ = writeln!(s, r#"      <inertia ixx="{i:.9e}" ixy="0" ixz="0" iyy="{i:.9e}" iyz="0" izz="{i:.9e}"/></inertial>"#);
+        let _ = writeln!(
+            s,
+            r#"    <inertial><origin xyz="{}" rpy="0 0 0"/><mass value="{m:.9}"/>"#,
+            xz(sub(com, base))
+        );
+        let _ = writeln!(
+            s,
+            r#"      <inertia ixx="{i:.9e}" ixy="0" ixz="0" iyy="{i:.9e}" iyz="0" izz="{i:.9e}"/></inertial>"#
+        );
         let _ = writeln!(s, "  </link>");
     }
     // The pins that are not a joint of the tree, as frames.
@@ -91,12 +120,22 @@ pub fn write(d: &Design, comment: &str) -> String {
     for (frame, link, at, base) in frames {
         let _ = writeln!(s, r#"  <joint name="{frame}_joint" type="fixed">"#);
         let _ = writeln!(s, r#"    <parent link="{link}"/><child link="{frame}"/>"#);
-        let _ = writeln!(s, r#"    <origin xyz="{}" rpy="0 0 0"/>"#, xz(sub(at, base)));
+        let _ = writeln!(
+            s,
+            r#"    <origin xyz="{}" rpy="0 0 0"/>"#,
+            xz(sub(at, base))
+        );
         let _ = writeln!(s, "  </joint>");
         let _ = writeln!(s, r#"  <link name="{frame}"/>"#);
     }
-    let _ = writeln!(s, r#"  <rehabsim:loop name="close_C" frame1="coupler_C" frame2="rocker_C"/>"#);
-    let _ = writeln!(s, r#"  <rehabsim:loop name="close_E" frame1="coupler_E" frame2="shank_E"/>"#);
+    let _ = writeln!(
+        s,
+        r#"  <rehabsim:loop name="close_C" frame1="coupler_C" frame2="rocker_C"/>"#
+    );
+    let _ = writeln!(
+        s,
+        r#"  <rehabsim:loop name="close_E" frame1="coupler_E" frame2="shank_E"/>"#
+    );
     let _ = writeln!(s, "</robot>");
     s
 }

@@ -1,0 +1,139 @@
+//! The crank controller behind the controller port: it reads the crank encoder, differences
+//! it into a filtered speed, and drives the crank along a constant-speed reference (ramped up
+//! from rest) with the 1-DOF model's torque for the reference (T_rob, Eqs. 6–8, from its own
+//! copy of the model) plus a PD on the error; or holds a constant torque, open loop.
+
+use super::model::Linkage;
+use super::setup::{ControllerSection, Mode};
+use crate::cosim;
+
+/// What the controller reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sensors {
+    /// Time, s.
+    pub t_s: f64,
+    /// The crank encoder: its angle from heel strike, quantised (rad).
+    pub crank_rad: f64,
+}
+
+/// What it decides.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Command {
+    /// Crank torque asked of the motor, N·m (the motor saturates it).
+    pub torque_nm: f64,
+    /// The feed-forward part (T_rob for the reference), N·m.
+    pub feedforward_nm: f64,
+    /// The reference's angle (rad), speed (rad/s) and acceleration (rad/s²).
+    pub reference: [f64; 3],
+    /// The controller's estimate of the crank speed, rad/s.
+    pub speed_estimate_radps: f64,
+}
+
+/// The constant-speed reference from `q0` at rest: the speed ramps linearly to `speed` over
+/// `ramp` seconds. Angle, speed, acceleration at `t`.
+pub fn reference(q0: f64, speed: f64, ramp: f64, t: f64) -> [f64; 3] {
+    if ramp <= 0.0 {
+        [q0 + speed * t, speed, 0.0]
+    } else if t < ramp {
+        [
+            q0 + 0.5 * speed * t * t / ramp,
+            speed * t / ramp,
+            speed / ramp,
+        ]
+    } else {
+        [q0 + speed * (t - 0.5 * ramp), speed, 0.0]
+    }
+}
+
+/// The crank controller.
+pub struct Controller {
+    cfg: ControllerSection,
+    model: Linkage,
+    q0: f64,
+    period_s: f64,
+    filter_s: f64,
+    last: Option<f64>,
+    speed: f64,
+}
+
+impl Controller {
+    /// A controller with its own model, starting from crank angle `q0` at speed `w0`.
+    pub fn new(cfg: &ControllerSection, model: Linkage, q0: f64, w0: f64, filter_s: f64) -> Self {
+        Controller {
+            cfg: cfg.clone(),
+            model,
+            q0,
+            period_s: cfg.period_s,
+            filter_s,
+            last: None,
+            speed: w0,
+        }
+    }
+}
+
+impl cosim::Controller for Controller {
+    type Sensors = Sensors;
+    type Command = Command;
+
+    fn update(&mut self, s: &Sensors) -> Command {
+        // Speed from the encoder's difference, first-order filtered.
+        if let Some(prev) = self.last {
+            let raw = (s.crank_rad - prev) / self.period_s;
+            let a = if self.filter_s > 0.0 {
+                self.period_s / (self.filter_s + self.period_s)
+            } else {
+                1.0
+            };
+            self.speed += a * (raw - self.speed);
+        }
+        self.last = Some(s.crank_rad);
+        let c = &self.cfg;
+        let r = reference(self.q0, c.speed_radps, c.ramp_s, s.t_s);
+        match c.mode {
+            Mode::ConstantTorque => Command {
+                torque_nm: c.torque_nm,
+                feedforward_nm: 0.0,
+                reference: r,
+                speed_estimate_radps: self.speed,
+            },
+            Mode::Speed => {
+                let ff = if c.feedforward {
+                    self.model
+                        .torque(s.crank_rad, self.speed, r[2])
+                        .unwrap_or(0.0)
+                } else {
+                    0.0
+                };
+                let pd =
+                    c.kp_nm_per_rad * (r[0] - s.crank_rad) + c.kd_nms_per_rad * (r[1] - self.speed);
+                Command {
+                    torque_nm: ff + pd,
+                    feedforward_nm: ff,
+                    reference: r,
+                    speed_estimate_radps: self.speed,
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_ramps_continuously_to_its_speed() {
+        let (q0, w, ramp) = (0.3, 3.0, 1.0);
+        let h = 1e-6;
+        for t in [0.0, 0.2, 0.999, 1.0, 1.001, 2.5] {
+            let [q, v, a] = reference(q0, w, ramp, t);
+            let (lo, hi) = (reference(q0, w, ramp, t - h), reference(q0, w, ramp, t + h));
+            assert!(((hi[0] - lo[0]) / (2.0 * h) - v).abs() < 1e-6, "{t}");
+            if (t - ramp).abs() > 1e-3 {
+                assert!(((hi[1] - lo[1]) / (2.0 * h) - a).abs() < 1e-6, "{t}");
+            }
+            assert!(q >= q0 && v <= w + 1e-12);
+        }
+        assert_eq!(reference(q0, w, 0.0, 2.0), [q0 + 6.0, 3.0, 0.0]);
+    }
+}

@@ -1,0 +1,215 @@
+//! What a six-bar recording shows: the linkage turning (crank, coupler triangle, rocker,
+//! thigh link, shank triangle, pins) with the normative leg drawn grey behind the thigh and
+//! shank links at the same gait phase; and over time the thigh and knee angles against the
+//! normative curves, the crank speed against its reference, the crank torque (asked,
+//! applied, the model's T_rob), both loop-closure gaps and both transmission angles.
+
+use super::controller::Command;
+use super::run::Pins;
+use super::setup::Setup;
+use crate::trace::style::{self, rgb};
+use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, Trace, TrackId};
+
+/// One recorded instant.
+pub(super) struct Sample<'a> {
+    pub t: f64,
+    pub step: i64,
+    pub pins: Pins,
+    pub crank: f64,
+    pub speed: f64,
+    pub thigh: f64,
+    pub knee: f64,
+    pub normative: (f64, f64),
+    pub cmd: &'a Command,
+    pub applied_nm: f64,
+    pub gaps_m: [f64; 2],
+    pub transmission: [f64; 2],
+}
+
+/// The series and tracks, declared.
+pub(super) struct Recorder {
+    thigh: [SeriesId; 2],
+    knee: [SeriesId; 2],
+    speed: [SeriesId; 2],
+    torque: [SeriesId; 3],
+    gap: [SeriesId; 2],
+    transmission: [SeriesId; 4],
+    phase: SeriesId,
+    links: [TrackId; 5],
+    ghost: TrackId,
+    pins: TrackId,
+}
+
+impl Recorder {
+    pub(super) fn declare(setup: &Setup) -> (Self, Trace) {
+        let mut t = Trace::default();
+        let (b, o, g, r) = (style::BLUE, style::ORANGE, style::GREEN, style::RED);
+        let thigh = [
+            t.add_plot_series("thigh_deg", "deg", "thigh", "link GH", b),
+            t.add_plot_series("thigh_deg", "deg", "thigh", "normative", style::GREY),
+        ];
+        let knee = [
+            t.add_plot_series("knee_deg", "deg", "knee", "link HEK", o),
+            t.add_plot_series("knee_deg", "deg", "knee", "normative", style::GREY),
+        ];
+        let speed = [
+            t.add_plot_series("crank_speed_radps", "radps", "crank", "speed", b),
+            t.add_plot_series(
+                "crank_speed_radps",
+                "radps",
+                "crank",
+                "reference",
+                style::GREY,
+            ),
+        ];
+        let torque = [
+            t.add_plot_series("crank_torque_nm", "nm", "crank", "applied", b),
+            t.add_plot_series("crank_torque_nm", "nm", "crank", "asked", style::light(0)),
+            t.add_plot_series("crank_torque_nm", "nm", "T_rob", "model", g),
+        ];
+        let gap = [
+            t.add_plot_series("loop_gap_mm", "mm", "loop C", "gap", b),
+            t.add_plot_series("loop_gap_mm", "mm", "loop E", "gap", o),
+        ];
+        let transmission = [
+            t.add_plot_series("transmission_deg", "deg", "at C", "", b),
+            t.add_plot_series("transmission_deg", "deg", "at H", "", o),
+            t.add_plot_series("transmission_deg", "deg", "band", "min", style::GREY),
+            t.add_plot_series("transmission_deg", "deg", "band", "max", style::GREY),
+        ];
+        let phase = t.add_plot_series("gait_pct", "pct", "gait phase", "", style::PURPLE);
+        let colours = [r, rgb(60, 60, 200), g, b, o];
+        let counts = [2, 4, 2, 2, 4];
+        let names = ["crank", "coupler", "rocker", "thigh", "shank"];
+        let links = std::array::from_fn(|i| {
+            t.add_track(
+                &format!("sixbar/links/{}", names[i]),
+                GeometryKind::Strip { strips: 1 },
+                counts[i],
+                &[colours[i]],
+                &[0.008],
+            )
+        });
+        let ghost = t.add_track(
+            "sixbar/normative_leg",
+            GeometryKind::Strip { strips: 1 },
+            3,
+            &[rgb(190, 190, 190)],
+            &[0.02],
+        );
+        let pins = t.add_track(
+            "sixbar/pins",
+            GeometryKind::Points,
+            8,
+            &[style::INK],
+            &[0.012],
+        );
+        let d = &setup.linkage.design;
+        t.statics.push(StaticPoints {
+            path: "sixbar/ground".into(),
+            points: vec![d.a, d.b, [0.0, 0.0]],
+            labels: vec!["A (crank motor)".into(), "B".into(), "G (hip)".into()],
+            color: style::DARK_GREY,
+            radius_m: 0.02,
+        });
+        t.layout = Some(layout());
+        (
+            Recorder {
+                thigh,
+                knee,
+                speed,
+                torque,
+                gap,
+                transmission,
+                phase,
+                links,
+                ghost,
+                pins,
+            },
+            t,
+        )
+    }
+
+    pub(super) fn sample(&self, t: &mut Trace, setup: &Setup, s: &Sample) {
+        t.begin_sample(s.t, s.step);
+        let deg = f64::to_degrees;
+        t.push(self.thigh[0], deg(s.thigh));
+        t.push(self.thigh[1], deg(s.normative.0));
+        t.push(self.knee[0], deg(s.knee));
+        t.push(self.knee[1], deg(s.normative.1));
+        t.push(self.speed[0], s.speed);
+        t.push(self.speed[1], s.cmd.reference[1]);
+        t.push(self.torque[0], s.applied_nm);
+        t.push(self.torque[1], s.cmd.torque_nm);
+        t.push(self.torque[2], s.cmd.feedforward_nm);
+        t.push(self.gap[0], 1e3 * s.gaps_m[0]);
+        t.push(self.gap[1], 1e3 * s.gaps_m[1]);
+        t.push(self.transmission[0], deg(s.transmission[0]));
+        t.push(self.transmission[1], deg(s.transmission[1]));
+        t.push(self.transmission[2], 30.0);
+        t.push(self.transmission[3], 150.0);
+        t.push(
+            self.phase,
+            100.0 * (s.crank / std::f64::consts::TAU).rem_euclid(1.0),
+        );
+        let p = &s.pins;
+        let strips: [&[[f64; 2]]; 5] = [
+            &[p.a, p.d],
+            &[p.d, p.c, p.e, p.d],
+            &[p.b, p.c],
+            &[p.g, p.h],
+            &[p.h, p.e, p.k, p.h],
+        ];
+        for (id, pts) in self.links.iter().zip(strips) {
+            t.push_points(*id, pts);
+        }
+        // The normative leg at this gait phase: thigh and shank of the links' lengths.
+        let d = &setup.linkage.design;
+        let (th, kn) = s.normative;
+        let knee = [d.thigh_m * th.sin(), -d.thigh_m * th.cos()];
+        let sh = th - kn;
+        let ankle = [
+            knee[0] + d.shank_hk_m * sh.sin(),
+            knee[1] - d.shank_hk_m * sh.cos(),
+        ];
+        t.push_points(self.ghost, &[[0.0, 0.0], knee, ankle]);
+        t.push_points(self.pins, &[p.a, p.b, p.g, p.d, p.c, p.e, p.h, p.k]);
+    }
+}
+
+fn layout() -> Layout {
+    Layout::Horizontal(
+        vec![
+            Layout::Vertical(vec![
+                Layout::spatial("Six-bar linkage, normative leg in grey", "/sixbar", &[]),
+                Layout::time_series("Gait phase from the crank (%)", "/plots/gait_pct"),
+            ]),
+            Layout::Vertical(vec![
+                Layout::time_series(
+                    "Thigh angle from vertical: link GH and normative (deg)",
+                    "/plots/thigh_deg",
+                ),
+                Layout::time_series(
+                    "Knee flexion: link HEK and normative (deg)",
+                    "/plots/knee_deg",
+                ),
+                Layout::time_series(
+                    "Transmission angles at C and H, band 30-150 (deg)",
+                    "/plots/transmission_deg",
+                ),
+            ]),
+            Layout::Vertical(vec![
+                Layout::time_series(
+                    "Crank speed and reference (rad/s)",
+                    "/plots/crank_speed_radps",
+                ),
+                Layout::time_series(
+                    "Crank torque: applied, asked, model T_rob (N·m)",
+                    "/plots/crank_torque_nm",
+                ),
+                Layout::time_series("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm"),
+            ]),
+        ],
+        vec![0.38, 0.32, 0.30],
+    )
+}

@@ -1,0 +1,274 @@
+//! The six-bar gait trainer, part 1 (issue: a Stephenson III linkage synthesised to normative
+//! gait, closed in the physics, driven by its crank): the committed design's figures and
+//! constraints, the position analysis closing both loops, the synthesis' reproducibility, the
+//! empty robot's metrics measured on the engine, the 1-DOF model against the engine, and
+//! bad input.
+
+mod common;
+
+use rehabsim::model::urdf::load_file;
+use rehabsim::robots::sixbar::model::Linkage;
+use rehabsim::robots::sixbar::synthesis::{evaluate, synthesise, Constraints, Effort, Gait};
+use rehabsim::robots::{simulate, validate};
+use rehabsim::scenario::Scenario;
+use std::f64::consts::TAU;
+use std::process::Command;
+
+fn committed() -> Linkage {
+    let model = load_file(&common::repo("urdf/sixbar.urdf")).expect("the committed URDF loads");
+    Linkage::from_model(&model, 9.81).expect("it is a six-bar")
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+#[test]
+fn the_position_analysis_closes_both_loops_over_the_whole_cycle() {
+    let l = committed();
+    let d = &l.design;
+    let mut worst = 0.0f64;
+    for i in 0..3600 {
+        let p = l
+            .pose(TAU * i as f64 / 3600.0)
+            .expect("assembles over the whole turn");
+        // Loop A-D-C-B and loop G-H-E(-D-C): every link keeps its length.
+        for (a, b, len) in [
+            (p.a, p.d, d.crank_m),
+            (p.d, p.c, d.coupler_m),
+            (p.b, p.c, d.rocker_m),
+            (p.g, p.h, d.thigh_m),
+            (p.h, p.e, d.shank_he_m),
+            (p.h, p.k, d.shank_hk_m),
+            (p.d, p.e, d.e_in_coupler[0].hypot(d.e_in_coupler[1])),
+        ] {
+            worst = worst.max((dist(a, b) - len).abs());
+        }
+    }
+    assert!(worst < 1e-9, "largest length error {worst} m");
+}
+
+#[test]
+fn the_committed_design_meets_its_constraints_and_targets() {
+    let l = committed();
+    let c = Constraints::default();
+    let e = evaluate(&l.design, &Gait::normative(), &c);
+    assert!(e.feasible, "{e:?}");
+    assert_eq!(e.unassembled, 0);
+    assert!(e.transmission_violation_deg <= 0.0, "{e:?}");
+    for (lo, hi) in [e.transmission_c_deg, e.transmission_h_deg] {
+        assert!(lo >= 30.0 - 1e-9 && hi <= 150.0 + 1e-9, "{e:?}");
+    }
+    assert!(l.design.a[0].hypot(l.design.a[1]) <= 0.25);
+    assert!(
+        (0.38..=0.47).contains(&l.design.thigh_m),
+        "{}",
+        l.design.thigh_m
+    );
+    assert!((l.design.shank_hk_m - 0.43).abs() < 1e-9);
+    assert!(
+        e.thigh_rms_err_deg <= 3.5 && e.knee_rms_err_deg <= 4.0,
+        "{e:?}"
+    );
+    assert!(
+        e.thigh_max_err_deg <= 7.0 && e.knee_max_err_deg <= 7.0,
+        "{e:?}"
+    );
+}
+
+#[test]
+fn the_same_seed_gives_the_same_design_and_another_seed_another() {
+    let (g, c) = (Gait::normative(), Constraints::default());
+    let effort = |seed| Effort {
+        seed,
+        restarts: 1,
+        generations: 40,
+    };
+    let quiet = |_: &str| {};
+    let a = synthesise(&g, &c, &effort(5), &quiet).unwrap();
+    let b = synthesise(&g, &c, &effort(5), &quiet).unwrap();
+    let other = synthesise(&g, &c, &effort(6), &quiet).unwrap();
+    for i in 0..8 {
+        assert_eq!(a.cases[i].design, b.cases[i].design, "case {i}");
+    }
+    assert_eq!(a.winner, b.winner);
+    assert_ne!(a.cases[0].design, other.cases[0].design);
+}
+
+/// The committed URDF is what `synth-sixbar` writes from its default seed (about 100 s on
+/// two cores, hence ignored: `cargo test --release --test sixbar -- --ignored`).
+#[test]
+#[ignore]
+fn the_committed_urdf_is_what_the_default_synthesis_writes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sixbar.urdf");
+    let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
+        .args(["synth-sixbar", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = std::fs::read_to_string(&out).unwrap();
+    let committed = std::fs::read_to_string(common::repo("urdf/sixbar.urdf")).unwrap();
+    assert_eq!(written, committed);
+}
+
+fn empty() -> &'static rehabsim::robots::RunOutput {
+    static RUN: std::sync::OnceLock<rehabsim::robots::RunOutput> = std::sync::OnceLock::new();
+    RUN.get_or_init(|| {
+        let s = Scenario::load(&common::repo("scenarios/sixbar_empty.toml"), &[]).unwrap();
+        simulate(&s, false).unwrap()
+    })
+}
+
+fn get(key: &str) -> f64 {
+    empty()
+        .metrics
+        .get(key)
+        .unwrap_or_else(|| panic!("no metric {key}"))
+}
+
+#[test]
+fn the_empty_robot_turns_at_constant_speed_with_its_loops_closed() {
+    assert!(empty().incomplete.is_none());
+    assert!(
+        get("cycles_evaluated") >= 3.0,
+        "{}",
+        get("cycles_evaluated")
+    );
+    assert!(get("max_loop_gap_mm") <= 0.05, "{}", get("max_loop_gap_mm"));
+    assert!(
+        (get("crank_speed_mean_rad_s") - 2.95).abs() < 0.01,
+        "{}",
+        get("crank_speed_mean_rad_s")
+    );
+    assert!(
+        get("crank_speed_ripple_pct") < 1.0,
+        "{}",
+        get("crank_speed_ripple_pct")
+    );
+    let peak = get("peak_abs_crank_torque_nm");
+    assert!(peak > 0.1 && peak <= 120.0, "{peak}");
+}
+
+#[test]
+fn the_engines_links_follow_normative_gait_as_the_synthesis_said() {
+    // Measured on the engine's bodies: the synthesis' figures plus what the loops give way.
+    let e = evaluate(
+        &committed().design,
+        &Gait::normative(),
+        &Constraints::default(),
+    );
+    for (key, target, synth) in [
+        ("thigh_rms_err_deg", 3.5, e.thigh_rms_err_deg),
+        ("knee_rms_err_deg", 4.0, e.knee_rms_err_deg),
+        ("thigh_max_err_deg", 7.0, e.thigh_max_err_deg),
+        ("knee_max_err_deg", 7.0, e.knee_max_err_deg),
+    ] {
+        let v = get(key);
+        assert!(v <= target, "{key} {v} > {target}");
+        assert!(
+            (v - synth).abs() < 0.1,
+            "{key}: engine {v} vs synthesis {synth}"
+        );
+    }
+    assert!(
+        get("min_transmission_angle_deg") >= 29.9,
+        "{}",
+        get("min_transmission_angle_deg")
+    );
+    assert!(
+        get("max_transmission_angle_deg") <= 150.1,
+        "{}",
+        get("max_transmission_angle_deg")
+    );
+}
+
+#[test]
+fn the_one_dof_model_agrees_with_the_engine() {
+    let s = Scenario::load(&common::repo("scenarios/validate_sixbar_empty.toml"), &[]).unwrap();
+    let (r, _) = validate(&s).unwrap();
+    let crank = r
+        .coordinates
+        .iter()
+        .position(|c| c == "crank_joint")
+        .unwrap();
+    assert!(
+        r.max_abs_diff[crank] < 0.5,
+        "constant torque: crank {} deg",
+        r.max_abs_diff[crank]
+    );
+    let (errs, order) = r.convergence.clone().expect("convergence run");
+    assert!(
+        errs[crank][2] < errs[crank][1] && errs[crank][1] < errs[crank][0],
+        "{errs:?}"
+    );
+    assert!(order > 0.8, "order {order}");
+    let note = |prefix: &str| {
+        r.notes
+            .iter()
+            .find(|(k, _)| k.starts_with(prefix))
+            .map(|(_, v)| v.clone())
+            .unwrap_or_else(|| panic!("no note {prefix}"))
+    };
+    let closed: f64 = note("crank under the speed controller").parse().unwrap();
+    assert!(closed < 0.5, "speed controller replay: {closed} deg");
+    let swing: Vec<f64> = note("unpowered swing from rest")
+        .split(" / ")
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert!(
+        swing[2] < 1.0,
+        "unpowered swing drifts {} % of its peak kinetic energy",
+        swing[2]
+    );
+    assert!(
+        r.mass_matrix_max_rel_error < 0.15,
+        "I(q) {}",
+        r.mass_matrix_max_rel_error
+    );
+}
+
+fn synth(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rehabsim"))
+        .arg("synth-sixbar")
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn an_impossible_synthesis_or_a_gait_without_its_columns_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.urdf");
+    let o = synth(&["--out", out.to_str().unwrap(), "--max-crank-pivot-m", "0"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--max-crank-pivot-m") && !err.contains("panicked"),
+        "{err}"
+    );
+    let o = synth(&[
+        "--out",
+        out.to_str().unwrap(),
+        "--transmission-deg",
+        "100,150",
+    ]);
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--transmission-deg")
+    );
+    let gait = dir.path().join("gait.csv");
+    std::fs::write(&gait, "gait_pct,hip_flex_mean_deg\n0,1\n").unwrap();
+    let o = synth(&[
+        "--out",
+        out.to_str().unwrap(),
+        "--gait",
+        gait.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("gait.csv") && err.contains("thigh_global_est_deg"),
+        "{err}"
+    );
+    assert!(!out.exists(), "no URDF left behind");
+}
