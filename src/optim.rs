@@ -120,7 +120,7 @@ pub fn minimize(cost: impl Fn(&[f64]) -> f64, search: &Search) -> Result<Minimum
         .ok_or_else(|| "the optimiser returned no point".to_string())?;
     let cost = best.cost.unwrap_or(f64::INFINITY);
     Ok(Minimum {
-        x: unscale(&best.param, &search.lower, &search.upper),
+        x: unscale(best.param.as_slice(), &search.lower, &search.upper),
         cost,
         evaluations,
     })

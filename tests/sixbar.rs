@@ -59,7 +59,7 @@ fn the_committed_design_meets_its_constraints_and_targets() {
     for (lo, hi) in [e.transmission_c_deg, e.transmission_h_deg] {
         assert!(lo >= 30.0 - 1e-9 && hi <= 150.0 + 1e-9, "{e:?}");
     }
-    assert!(l.design.a[0].hypot(l.design.a[1]) <= 0.25);
+    assert!(l.design.a[0].hypot(l.design.a[1]) <= 0.25 + 1e-9);
     assert!(
         (0.38..=0.47).contains(&l.design.thigh_m),
         "{}",

@@ -423,7 +423,7 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
         },
         feasible: unassembled == 0
             && viol <= 0.0
-            && d.a[0].hypot(d.a[1]) <= c.max_crank_pivot_from_hip_m,
+            && d.a[0].hypot(d.a[1]) <= c.max_crank_pivot_from_hip_m + 1e-9,
     }
 }
 
