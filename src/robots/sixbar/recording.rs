@@ -8,7 +8,7 @@ use super::controller::Command;
 use super::run::Pins;
 use super::setup::Setup;
 use crate::trace::style::{self, rgb};
-use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, Trace, TrackId};
+use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, StaticStrips, Trace, TrackId};
 
 /// One recorded instant.
 pub(super) struct Sample<'a> {
@@ -94,8 +94,8 @@ impl Recorder {
             "sixbar/normative_leg",
             GeometryKind::Strip { strips: 1 },
             3,
-            &[rgb(190, 190, 190)],
-            &[0.02],
+            &[rgb(170, 170, 170)],
+            &[0.012],
         );
         let pins = t.add_track(
             "sixbar/pins",
@@ -111,6 +111,25 @@ impl Recorder {
             labels: vec!["A (crank motor)".into(), "B".into(), "G (hip)".into()],
             color: style::DARK_GREY,
             radius_m: 0.02,
+        });
+        // The frame that holds the ground pivots, and the treadmill under the ankle's path
+        // (which also gives the view its extent).
+        let ankles: Vec<[f64; 2]> = (0..360)
+            .filter_map(|i| setup.linkage.pose(std::f64::consts::TAU * i as f64 / 360.0))
+            .map(|p| p.k)
+            .collect();
+        let (x0, x1, y0) = ankles.iter().fold((0.0f64, 0.0f64, 0.0f64), |(a, b, c), k| (a.min(k[0]), b.max(k[0]), c.min(k[1])));
+        t.static_strips.push(StaticStrips {
+            path: "sixbar/frame".into(),
+            strips: vec![vec![d.a, [0.0, 0.0], d.b, d.a]],
+            color: rgb(110, 110, 110),
+            radius_m: 0.006,
+        });
+        t.static_strips.push(StaticStrips {
+            path: "sixbar/treadmill".into(),
+            strips: vec![vec![[x0 - 0.2, y0 - 0.02], [x1 + 0.2, y0 - 0.02]]],
+            color: rgb(140, 110, 80),
+            radius_m: 0.015,
         });
         t.layout = Some(layout());
         (
@@ -180,36 +199,21 @@ impl Recorder {
 fn layout() -> Layout {
     Layout::Horizontal(
         vec![
+            Layout::spatial("Six-bar linkage, normative leg in grey", "/sixbar", &[]),
             Layout::Vertical(vec![
-                Layout::spatial("Six-bar linkage, normative leg in grey", "/sixbar", &[]),
-                Layout::time_series("Gait phase from the crank (%)", "/plots/gait_pct"),
+                Layout::time_series("Thigh angle from vertical: link GH and normative (deg)", "/plots/thigh_deg"),
+                Layout::time_series("Knee flexion: link HEK and normative (deg)", "/plots/knee_deg"),
+                Layout::Tabs(vec![
+                    Layout::time_series("Transmission angles at C and H, band 30-150 (deg)", "/plots/transmission_deg"),
+                    Layout::time_series("Gait phase from the crank (%)", "/plots/gait_pct"),
+                ]),
             ]),
             Layout::Vertical(vec![
-                Layout::time_series(
-                    "Thigh angle from vertical: link GH and normative (deg)",
-                    "/plots/thigh_deg",
-                ),
-                Layout::time_series(
-                    "Knee flexion: link HEK and normative (deg)",
-                    "/plots/knee_deg",
-                ),
-                Layout::time_series(
-                    "Transmission angles at C and H, band 30-150 (deg)",
-                    "/plots/transmission_deg",
-                ),
-            ]),
-            Layout::Vertical(vec![
-                Layout::time_series(
-                    "Crank speed and reference (rad/s)",
-                    "/plots/crank_speed_radps",
-                ),
-                Layout::time_series(
-                    "Crank torque: applied, asked, model T_rob (N·m)",
-                    "/plots/crank_torque_nm",
-                ),
+                Layout::time_series("Crank speed and reference (rad/s)", "/plots/crank_speed_radps"),
+                Layout::time_series("Crank torque: applied, asked, model T_rob (N·m)", "/plots/crank_torque_nm"),
                 Layout::time_series("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm"),
             ]),
         ],
-        vec![0.38, 0.32, 0.30],
+        vec![0.36, 0.34, 0.30],
     )
 }
