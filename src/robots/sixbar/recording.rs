@@ -118,7 +118,11 @@ impl Recorder {
             .filter_map(|i| setup.linkage.pose(std::f64::consts::TAU * i as f64 / 360.0))
             .map(|p| p.k)
             .collect();
-        let (x0, x1, y0) = ankles.iter().fold((0.0f64, 0.0f64, 0.0f64), |(a, b, c), k| (a.min(k[0]), b.max(k[0]), c.min(k[1])));
+        let (x0, x1, y0) = ankles
+            .iter()
+            .fold((0.0f64, 0.0f64, 0.0f64), |(a, b, c), k| {
+                (a.min(k[0]), b.max(k[0]), c.min(k[1]))
+            });
         t.static_strips.push(StaticStrips {
             path: "sixbar/frame".into(),
             strips: vec![vec![d.a, [0.0, 0.0], d.b, d.a]],
@@ -201,16 +205,31 @@ fn layout() -> Layout {
         vec![
             Layout::spatial("Six-bar linkage, normative leg in grey", "/sixbar", &[]),
             Layout::Vertical(vec![
-                Layout::time_series("Thigh angle from vertical: link GH and normative (deg)", "/plots/thigh_deg"),
-                Layout::time_series("Knee flexion: link HEK and normative (deg)", "/plots/knee_deg"),
+                Layout::time_series(
+                    "Thigh angle from vertical: link GH and normative (deg)",
+                    "/plots/thigh_deg",
+                ),
+                Layout::time_series(
+                    "Knee flexion: link HEK and normative (deg)",
+                    "/plots/knee_deg",
+                ),
                 Layout::Tabs(vec![
-                    Layout::time_series("Transmission angles at C and H, band 30-150 (deg)", "/plots/transmission_deg"),
+                    Layout::time_series(
+                        "Transmission angles at C and H, band 30-150 (deg)",
+                        "/plots/transmission_deg",
+                    ),
                     Layout::time_series("Gait phase from the crank (%)", "/plots/gait_pct"),
                 ]),
             ]),
             Layout::Vertical(vec![
-                Layout::time_series("Crank speed and reference (rad/s)", "/plots/crank_speed_radps"),
-                Layout::time_series("Crank torque: applied, asked, model T_rob (N·m)", "/plots/crank_torque_nm"),
+                Layout::time_series(
+                    "Crank speed and reference (rad/s)",
+                    "/plots/crank_speed_radps",
+                ),
+                Layout::time_series(
+                    "Crank torque: applied, asked, model T_rob (N·m)",
+                    "/plots/crank_torque_nm",
+                ),
                 Layout::time_series("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm"),
             ]),
         ],
