@@ -63,7 +63,9 @@ def _rrd(path: Path, index: str = "sim_time") -> pd.DataFrame:
             run = parts[1] + " · "
         for i in range(width):
             label = labels[i] if labels is not None and i < len(labels) else f"{entity}[{i}]"
-            series.append((run + label, parts[-1], values[:, i]))
+            # A comparison's legend names carry their run already.
+            named = label if label.startswith(run) else run + label
+            series.append((named, parts[-1], values[:, i]))
     # A legend name is unique within its plot; where two plots share one ("thigh actual" in the
     # angles and in the rates), each gets its plot's name in brackets.
     counts: dict[str, int] = {}
