@@ -17,7 +17,8 @@ Needs the rerun-sdk that wrote the file, with its DataFusion reader, and pandas:
 
 A recording holds each plot as one entity (`/plots/<plot>`) whose series are the instances of
 its `Scalars`, their legend names in its static `SeriesLines:names`; a comparison recording
-holds each run under `/runs/<name>/`, and its columns are then named "<run> · <series>".
+holds each run under `/runs/<name>/`, each plot split by subject (`/plots/<plot>/<subject>`),
+and its columns are named "<run> · <series>".
 """
 
 from __future__ import annotations
@@ -65,7 +66,8 @@ def _rrd(path: Path, index: str = "sim_time") -> pd.DataFrame:
             label = labels[i] if labels is not None and i < len(labels) else f"{entity}[{i}]"
             # A comparison's legend names carry their run already.
             named = label if label.startswith(run) else run + label
-            series.append((named, parts[-1], values[:, i]))
+            plot = parts[parts.index("plots") + 1] if "plots" in parts[:-1] else parts[-1]
+            series.append((named, plot, values[:, i]))
     # A legend name is unique within its plot; where two plots share one ("thigh actual" in the
     # angles and in the rates), each gets its plot's name in brackets.
     counts: dict[str, int] = {}

@@ -309,21 +309,31 @@ pub fn csv_field(s: &str) -> String {
     }
 }
 
+/// A comparison view of one plot lists at most this many curves in its legend before the plot
+/// is split into tabs, one per subject (a joint, a cable) with every run.
+pub const COMPARISON_LEGEND_MAX: usize = 6;
+
 /// The comparison layout: each spatial view once per run, side by side; each time-series view
-/// once, overlaying every run.
-pub fn comparison_layout(base: &Layout, runs: &[String]) -> Layout {
+/// once, overlaying every run; a plot whose legend would list more than
+/// [`COMPARISON_LEGEND_MAX`] curves becomes tabs, one per subject of `subjects` (the plots'
+/// subjects, [`crate::trace::Trace::subjects`]; the recording holds one entity per subject,
+/// [`crate::trace::Trace::by_subject`]).
+pub fn comparison_layout(
+    base: &Layout,
+    runs: &[String],
+    subjects: &[crate::trace::PlotSubjects],
+) -> Layout {
     let under = |name: &str, origin: &str| format!("/runs/{name}{origin}");
+    let recurse = |items: &Vec<Layout>| {
+        items
+            .iter()
+            .map(|l| comparison_layout(l, runs, subjects))
+            .collect()
+    };
     match base {
-        Layout::Horizontal(items, shares) => Layout::Horizontal(
-            items.iter().map(|l| comparison_layout(l, runs)).collect(),
-            shares.clone(),
-        ),
-        Layout::Vertical(items) => {
-            Layout::Vertical(items.iter().map(|l| comparison_layout(l, runs)).collect())
-        }
-        Layout::Tabs(items) => {
-            Layout::Tabs(items.iter().map(|l| comparison_layout(l, runs)).collect())
-        }
+        Layout::Horizontal(items, shares) => Layout::Horizontal(recurse(items), shares.clone()),
+        Layout::Vertical(items) => Layout::Vertical(recurse(items)),
+        Layout::Tabs(items) => Layout::Tabs(recurse(items)),
         Layout::Spatial2D {
             name,
             origin,
@@ -338,13 +348,34 @@ pub fn comparison_layout(base: &Layout, runs: &[String]) -> Layout {
                 .collect(),
             Vec::new(),
         ),
-        Layout::TimeSeries { name, origin } => Layout::TimeSeriesOf {
-            name: name.clone(),
-            contents: runs
-                .iter()
-                .map(|r| format!("{}/**", under(r, origin)))
-                .collect(),
-        },
+        Layout::TimeSeries { name, origin } => {
+            let plot = subjects.iter().find(|p| p.path == *origin);
+            let subs = plot.map_or(&[][..], |p| p.subjects.as_slice());
+            let per_run = plot.map_or(0, |p| p.series);
+            let curves = |subject: Option<&str>| {
+                runs.iter()
+                    .map(|r| match subject {
+                        Some(s) => format!("{}/{s}/**", under(r, origin)),
+                        None => format!("{}/**", under(r, origin)),
+                    })
+                    .collect()
+            };
+            if subs.len() > 1 && per_run * runs.len() > COMPARISON_LEGEND_MAX {
+                Layout::Tabs(
+                    subs.iter()
+                        .map(|s| Layout::TimeSeriesOf {
+                            name: format!("{name}: {s}"),
+                            contents: curves(Some(s)),
+                        })
+                        .collect(),
+                )
+            } else {
+                Layout::TimeSeriesOf {
+                    name: name.clone(),
+                    contents: curves(None),
+                }
+            }
+        }
         Layout::TimeSeriesOf { name, contents } => Layout::TimeSeriesOf {
             name: name.clone(),
             contents: runs
@@ -374,19 +405,27 @@ pub fn write_comparison_rrd(results: &[RunResult], app_id: &str, path: &Path) ->
     };
     let mut names = Vec::new();
     let mut layout = None;
+    let mut subjects = Vec::new();
     for (i, r) in results.iter().enumerate() {
         if let Ok(o) = &r.output {
             let name = entity_name(&r.name);
-            crate::record::rerun::log_run(&rec, &o.trace, &format!("runs/{name}"), &r.name, i)
-                .map_err(|e| err(e.to_string()))?;
+            crate::record::rerun::log_run(
+                &rec,
+                &o.trace.by_subject(),
+                &format!("runs/{name}"),
+                &r.name,
+                i,
+            )
+            .map_err(|e| err(e.to_string()))?;
             if layout.is_none() {
                 layout = o.trace.layout.clone();
+                subjects = o.trace.subjects();
             }
             names.push(name);
         }
     }
     if let Some(base) = layout {
-        crate::record::rerun::log_blueprint(&rec, &comparison_layout(&base, &names))
+        crate::record::rerun::log_blueprint(&rec, &comparison_layout(&base, &names, &subjects))
             .map_err(|e| err(e.to_string()))?;
     }
     rec.flush_blocking().map_err(|e| err(e.to_string()))?;

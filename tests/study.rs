@@ -64,6 +64,61 @@ fn a_stiffer_impedance_tracks_better_and_the_table_shows_it() {
 }
 
 #[test]
+fn a_comparison_plot_with_a_long_legend_becomes_one_tab_per_subject() {
+    use rehabsim::trace::Layout;
+    let o = rehabsim::robots::simulate(
+        &rehabsim::scenario::Scenario::load(
+            &short("scenarios/cable_leg_passive.toml"),
+            &["scenario.duration_s=3".into()],
+        )
+        .unwrap(),
+        true,
+    )
+    .unwrap();
+    let subjects = o.trace.subjects();
+    let runs = ["a".to_string(), "b".to_string()];
+    let find = |l: &Layout, name: &str| -> Option<Layout> {
+        fn walk(l: &Layout, name: &str) -> Option<Layout> {
+            match l {
+                Layout::TimeSeriesOf { name: n, .. } if n.starts_with(name) => Some(l.clone()),
+                Layout::Tabs(items) if items.iter().any(|i| matches!(i, Layout::TimeSeriesOf { name: n, .. } if n.starts_with(name))) => Some(l.clone()),
+                Layout::Horizontal(items, _) | Layout::Vertical(items) | Layout::Tabs(items) => {
+                    items.iter().find_map(|i| walk(i, name))
+                }
+                _ => None,
+            }
+        }
+        walk(l, name)
+    };
+    let layout = study::comparison_layout(o.trace.layout.as_ref().unwrap(), &runs, &subjects);
+    // Six angle series of two runs: twelve curves, so a tab per joint with four each.
+    match find(&layout, "Angles").expect("the angles") {
+        Layout::Tabs(tabs) => {
+            assert_eq!(tabs.len(), 3, "{tabs:?}");
+            match &tabs[1] {
+                Layout::TimeSeriesOf { name, contents } => {
+                    assert!(name.ends_with(": knee"), "{name}");
+                    assert_eq!(
+                        contents,
+                        &vec![
+                            "/runs/a/plots/angle_deg/knee/**".to_string(),
+                            "/runs/b/plots/angle_deg/knee/**".to_string()
+                        ]
+                    );
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+        other => panic!("the angles are one view: {other:?}"),
+    }
+    // Three errors of two runs: six curves, one view.
+    assert!(matches!(
+        find(&layout, "Tracking error"),
+        Some(Layout::TimeSeriesOf { .. })
+    ));
+}
+
+#[test]
 fn the_comparison_recording_holds_every_run_under_its_own_path() {
     let dir = tempfile::tempdir().unwrap();
     let files = [short("scenarios/cable_leg_passive.toml")];
@@ -76,8 +131,10 @@ fn the_comparison_recording_holds_every_run_under_its_own_path() {
     let path = dir.path().join("cmp.rrd");
     study::write_comparison_rrd(&r, "test", &path).unwrap();
     let s = rehabsim::record::rerun::read_rrd(&path).unwrap();
+    // Each plot is split by subject (a joint here), so that a comparison view can hold one
+    // joint of every run.
     for run in ["duration_s_3", "duration_s_4"] {
-        let p = format!("/runs/{run}/plots/error_deg");
+        let p = format!("/runs/{run}/plots/error_deg/thigh");
         assert!(
             s.entities.contains_key(&p),
             "{p} missing: {:?}",
@@ -87,12 +144,12 @@ fn the_comparison_recording_holds_every_run_under_its_own_path() {
             .entities
             .contains_key(&format!("/runs/{run}/leg/body/segments")));
     }
-    assert_eq!(s.entities["/runs/duration_s_3/plots/error_deg"], 301);
-    assert_eq!(s.entities["/runs/duration_s_4/plots/error_deg"], 401);
-    // Thigh, knee and absolute shank errors: three instances per sample.
+    assert_eq!(s.entities["/runs/duration_s_3/plots/error_deg/knee"], 301);
+    assert_eq!(s.entities["/runs/duration_s_4/plots/error_deg/knee"], 401);
+    // The thigh's actual and desired angle: two instances per sample.
     assert_eq!(
-        s.instances["/runs/duration_s_4/plots/error_deg"]["Scalars:scalars"],
-        3 * 400
+        s.instances["/runs/duration_s_4/plots/angle_deg/thigh"]["Scalars:scalars"],
+        2 * 400
     );
     assert!(s.has_blueprint);
 }

@@ -224,6 +224,17 @@ pub struct Trace {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SeriesId(pub usize);
 
+/// A plot's subjects (see [`Trace::subjects`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotSubjects {
+    /// The plot's entity path, `/plots/<plot>`.
+    pub path: String,
+    /// Its subjects, in order.
+    pub subjects: Vec<String>,
+    /// Its series.
+    pub series: usize,
+}
+
 /// Index of a geometry track in a trace.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct TrackId(pub usize);
@@ -304,6 +315,57 @@ impl Trace {
             }
         }
         groups
+    }
+
+    /// A series' subject: the first word of its label ("thigh" of "thigh actual", "cables" of
+    /// "cables hip"), made safe for an entity path.
+    pub fn subject(label: &str) -> String {
+        let word = label.split_whitespace().next().unwrap_or("series");
+        word.chars()
+            .map(|c| {
+                if c.is_ascii_alphanumeric() || c == '_' || c == '-' {
+                    c
+                } else {
+                    '_'
+                }
+            })
+            .collect()
+    }
+
+    /// This trace with every plot split into one entity per subject
+    /// (`plots/<plot>/<subject>`), for comparisons: a view can then show one subject of every
+    /// run, and its legend lists a few curves instead of all of them.
+    pub fn by_subject(&self) -> Trace {
+        let mut t = self.clone();
+        for s in &mut t.series {
+            s.path = format!("{}/{}", s.path, Trace::subject(&s.label));
+        }
+        t
+    }
+
+    /// Each plot's subjects in order of first declaration, with its number of series.
+    pub fn subjects(&self) -> Vec<PlotSubjects> {
+        let mut out: Vec<PlotSubjects> = Vec::new();
+        for s in &self.series {
+            let path = format!("/{}", s.path);
+            let subject = Trace::subject(&s.label);
+            let i = match out.iter().position(|p| p.path == path) {
+                Some(i) => i,
+                None => {
+                    out.push(PlotSubjects {
+                        path,
+                        subjects: vec![],
+                        series: 0,
+                    });
+                    out.len() - 1
+                }
+            };
+            out[i].series += 1;
+            if !out[i].subjects.contains(&subject) {
+                out[i].subjects.push(subject);
+            }
+        }
+        out
     }
 
     /// Starts a sample at time `t` (s) and physics step `step`.
