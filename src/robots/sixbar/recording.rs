@@ -33,7 +33,7 @@ pub(super) struct Recorder {
     speed: [SeriesId; 2],
     torque: [SeriesId; 3],
     gap: [SeriesId; 2],
-    transmission: [SeriesId; 4],
+    transmission: [SeriesId; 2],
     phase: SeriesId,
     links: [TrackId; 5],
     ghost: TrackId,
@@ -74,8 +74,6 @@ impl Recorder {
         let transmission = [
             t.add_plot_series("transmission_deg", "deg", "at C", "", b),
             t.add_plot_series("transmission_deg", "deg", "at H", "", o),
-            t.add_plot_series("transmission_deg", "deg", "band", "min", style::GREY),
-            t.add_plot_series("transmission_deg", "deg", "band", "max", style::GREY),
         ];
         let phase = t.add_plot_series("gait_pct", "pct", "gait phase", "", style::PURPLE);
         let colours = [r, rgb(60, 60, 200), g, b, o];
@@ -169,8 +167,6 @@ impl Recorder {
         t.push(self.gap[1], 1e3 * s.gaps_m[1]);
         t.push(self.transmission[0], deg(s.transmission[0]));
         t.push(self.transmission[1], deg(s.transmission[1]));
-        t.push(self.transmission[2], 30.0);
-        t.push(self.transmission[3], 150.0);
         t.push(
             self.phase,
             100.0 * (s.crank / std::f64::consts::TAU).rem_euclid(1.0),
@@ -215,7 +211,7 @@ fn layout() -> Layout {
                 ),
                 Layout::Tabs(vec![
                     Layout::time_series(
-                        "Transmission angles at C and H, band 30-150 (deg)",
+                        "Transmission angles at C and H; the synthesis kept them in 30-150 (deg)",
                         "/plots/transmission_deg",
                     ),
                     Layout::time_series("Gait phase from the crank (%)", "/plots/gait_pct"),
