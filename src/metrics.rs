@@ -116,7 +116,8 @@ pub fn fmt(x: f64) -> String {
 /// is the key's suffix (`_deg`, `_mm`, `_n`, `_nm`, `_nm_per_rad`, `_pct`, ...), the words the
 /// rest with the abbreviations spelled out, e.g. `ss_max_abs_err_knee_deg` → ("steady-state
 /// max |error| knee", "deg"). A dotted key (`controller.kd`, `table_b1_mean.t1_run`) keeps its
-/// section as context. Keys without a unit suffix give an empty unit.
+/// section as context. Keys without a unit suffix give an empty unit, but for the cable
+/// leg's gains `kd`, `cd`, `md`, whose units are known.
 pub fn describe(key: &str) -> (String, String) {
     const UNITS: [(&str, &str); 22] = [
         ("_nms_per_rad", "N·m·s/rad"),
@@ -142,6 +143,8 @@ pub fn describe(key: &str) -> (String, String) {
         ("_m", "m"),
         ("_s", "s"),
     ];
+    const KEYS_WITHOUT_SUFFIX: [(&str, &str); 3] =
+        [("kd", "N·m/rad"), ("cd", "N·m·s/rad"), ("md", "N·m·s²/rad")];
     const WORDS: [(&str, &str); 10] = [
         ("ss", "steady-state"),
         ("err", "error"),
@@ -164,6 +167,14 @@ pub fn describe(key: &str) -> (String, String) {
             name.strip_suffix(suffix)
                 .filter(|s| !s.is_empty())
                 .map(|s| (s, unit.to_string()))
+        })
+        .or_else(|| {
+            // The cable leg's impedance gains are named after the paper's symbols, without a
+            // unit suffix (Eq. 34: M_d, C_d, K_d per joint).
+            KEYS_WITHOUT_SUFFIX
+                .iter()
+                .find(|(k, _)| *k == name)
+                .map(|(_, unit)| (name, unit.to_string()))
         })
         .unwrap_or((name, String::new()));
     let abs_err = stem.contains("abs_err");
@@ -216,7 +227,8 @@ mod describe_tests {
             describe("ss_max_abs_err_knee_deg"),
             ("steady-state max |error| knee".into(), "deg".into())
         );
-        assert_eq!(label("controller.kd"), "controller: K_d");
+        assert_eq!(label("controller.kd"), "controller: K_d (N·m/rad)");
+        assert_eq!(label("controller.cd"), "controller: C_d (N·m·s/rad)");
         assert_eq!(
             label("controller.k_high_nm_per_rad"),
             "controller: k high (N·m/rad)"
