@@ -27,6 +27,7 @@ pub mod interrupt;
 pub mod linkage;
 pub mod metrics;
 pub mod model;
+pub mod nn;
 pub mod optim;
 pub mod physics;
 pub mod plot;
