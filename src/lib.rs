@@ -23,6 +23,7 @@ pub mod analytic;
 pub mod cli;
 pub mod cosim;
 pub mod error;
+pub mod human;
 pub mod interrupt;
 pub mod linkage;
 pub mod metrics;

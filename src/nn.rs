@@ -392,14 +392,14 @@ mod tests {
         let (_, g) = net.loss_and_gradient(&b, 1e-3);
         let mut worst = 0.0f64;
         let scale = g.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        for i in 0..net.params.len() {
+        for (i, gi) in g.iter().enumerate() {
             let h = 1e-6;
             let (mut up, mut down) = (net.clone(), net.clone());
             up.params[i] += h;
             down.params[i] -= h;
             let fd =
                 (up.loss_and_gradient(&b, 1e-3).0 - down.loss_and_gradient(&b, 1e-3).0) / (2.0 * h);
-            worst = worst.max((fd - g[i]).abs() / scale);
+            worst = worst.max((fd - gi).abs() / scale);
         }
         // Central differences at h = 1e-6 are good to about 1e-9 of the gradient's scale.
         assert!(

@@ -34,7 +34,7 @@ pub mod metrics;
 pub mod patient;
 pub mod recording;
 pub mod reference;
-pub mod resistive;
+pub use crate::human::resistive;
 pub mod run;
 pub mod setup;
 pub mod validate;
