@@ -60,12 +60,13 @@ fn the_committed_design_meets_its_constraints_and_targets() {
         assert!(lo >= 30.0 - 1e-9 && hi <= 150.0 + 1e-9, "{e:?}");
     }
     assert!(l.design.a[0].hypot(l.design.a[1]) <= 0.25 + 1e-9);
+    // The default subject's (1.75 m) thigh and shank, Winter's 0.245 H and 0.246 H.
     assert!(
-        (0.38..=0.47).contains(&l.design.thigh_m),
+        (l.design.thigh_m - 0.245 * 1.75).abs() <= 5e-4 + 1e-9,
         "{}",
         l.design.thigh_m
     );
-    assert!((l.design.shank_hk_m - 0.43).abs() < 1e-9);
+    assert!((l.design.shank_hk_m - 0.246 * 1.75).abs() < 1e-9);
     assert!(
         e.thigh_rms_err_deg <= 3.5 && e.knee_rms_err_deg <= 4.0,
         "{e:?}"

@@ -37,9 +37,11 @@ pub struct SynthArgs {
     /// The transmission angles' band, `MIN,MAX` (deg).
     #[arg(long, default_value = "30,150", value_name = "MIN,MAX")]
     pub transmission_deg: String,
-    /// The ankle's distance from the knee: an adult shank (m).
-    #[arg(long, default_value_t = 0.43)]
-    pub shank_m: f64,
+    /// The stature of the subject the device is built for (m): its thigh link is the subject's
+    /// thigh (0.245 H, within 0.5 mm, so that the knees align) and its ankle the subject's shank
+    /// length from the knee (0.246 H), Winter's proportions.
+    #[arg(long, default_value_t = 1.75)]
+    pub subject_height_m: f64,
 }
 
 /// Runs the synthesis and writes its outputs (each complete or not at all).
@@ -73,9 +75,23 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         max_rocker_pivot_from_hip_m: args.max_rocker_pivot_m,
         transmission_min_rad: band[0].to_radians(),
         transmission_max_rad: band[1].to_radians(),
-        shank_m: args.shank_m,
+        shank_m: 0.246 * args.subject_height_m,
+        thigh_m: (
+            0.245 * args.subject_height_m - 5e-4,
+            0.245 * args.subject_height_m + 5e-4,
+        ),
         ..Constraints::default()
     };
+    let (lo, hi) = crate::human::anthropometry::HEIGHT_RANGE_M;
+    if !(lo..=hi).contains(&args.subject_height_m) {
+        return Err(Error::Scenario {
+            file: "synth-sixbar".into(),
+            message: format!(
+                "--subject-height-m {} is outside the adult range [{lo}, {hi}] m",
+                args.subject_height_m
+            ),
+        });
+    }
     constraints.check()?;
     // Fail on an unwritable output before the search, not after it.
     let out = AtomicFile::new(&args.out)?;

@@ -175,9 +175,10 @@ impl Default for Constraints {
             max_rocker_pivot_from_hip_m: 0.6,
             transmission_min_rad: 30f64.to_radians(),
             transmission_max_rad: 150f64.to_radians(),
-            // de Leva (1996) thigh and shank lengths for adults of 1.60–1.90 m.
-            thigh_m: (0.38, 0.47),
-            shank_m: 0.43,
+            // The default subject's (1.75 m): Winter's 0.245 H and 0.246 H (src/human), the
+            // thigh within 0.5 mm so that the device's knee is the subject's.
+            thigh_m: (0.245 * 1.75 - 5e-4, 0.245 * 1.75 + 5e-4),
+            shank_m: 0.246 * 1.75,
             max_link_m: 0.7,
         }
     }
@@ -199,7 +200,7 @@ impl Constraints {
         };
         pos("max-crank-pivot-m", self.max_crank_pivot_from_hip_m)?;
         pos("max-rocker-pivot-m", self.max_rocker_pivot_from_hip_m)?;
-        pos("shank-m", self.shank_m)?;
+        pos("subject-height-m", self.shank_m)?;
         let (lo, hi) = (
             self.transmission_min_rad.to_degrees(),
             self.transmission_max_rad.to_degrees(),
@@ -212,7 +213,7 @@ impl Constraints {
         }
         if !(self.thigh_m.0 > 0.0 && self.thigh_m.0 < self.thigh_m.1) {
             return Err(err(
-                "thigh-m",
+                "subject-height-m",
                 format!("range {:?} must be positive and increasing", self.thigh_m),
             ));
         }
@@ -427,15 +428,38 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
     }
 }
 
+/// The targets: RMS error over the stride (deg) of the thigh and the knee, and their maxima.
+pub const TARGETS_DEG: [f64; 4] = [3.5, 4.0, 7.0, 7.0];
+
+/// Weight of a target's excess in the cost: a design over a target ranks behind one within
+/// all of them unless it is far better elsewhere.
+const TARGET_PENALTY: f64 = 10.0;
+
+/// How far a design is over its targets: the sum of each excess over its target.
+fn excess(e: &Evaluation) -> f64 {
+    [
+        e.thigh_rms_err_deg,
+        e.knee_rms_err_deg,
+        e.thigh_max_err_deg,
+        e.knee_max_err_deg,
+    ]
+    .iter()
+    .zip(TARGETS_DEG)
+    .map(|(v, t)| (v - t).max(0.0) / t)
+    .sum()
+}
+
 /// The search's cost: the errors against their targets (RMS 3.5° thigh and 4° knee, maxima
-/// 7°) when feasible; beyond every feasible cost, and falling towards feasibility, otherwise.
+/// 7°), each target's excess weighted ten times, when feasible; beyond every feasible cost,
+/// and falling towards feasibility, otherwise.
 pub fn cost(e: &Evaluation) -> f64 {
     if e.unassembled > 0 {
         return 1e3 * (1.0 + e.unassembled as f64 / TURN_SAMPLES as f64);
     }
     let fit = e.thigh_rms_err_deg / 3.5
         + e.knee_rms_err_deg / 4.0
-        + 0.25 * (e.thigh_max_err_deg / 7.0 + e.knee_max_err_deg / 7.0);
+        + 0.25 * (e.thigh_max_err_deg / 7.0 + e.knee_max_err_deg / 7.0)
+        + TARGET_PENALTY * excess(e);
     if e.transmission_violation_deg > 0.0 {
         100.0 + e.transmission_violation_deg + fit
     } else {
