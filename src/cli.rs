@@ -400,6 +400,11 @@ fn compare(args: &CompareArgs) -> Result<()> {
     });
     pb.finish_and_clear();
     emit(&study::metrics_table(&results, args.format));
+    if matches!(args.format, study::TableFormat::Markdown) {
+        emit(&crate::stats::rank_sum_table(&crate::stats::rank_sums(
+            &results,
+        )));
+    }
     if let Some(p) = &args.rrd {
         study::write_comparison_rrd(&results, "rehabsim/compare", p)?;
         emit(&format!("recording: {}\n", p.display()));

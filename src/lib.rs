@@ -35,6 +35,7 @@ pub mod plot;
 pub mod record;
 pub mod robots;
 pub mod scenario;
+pub mod stats;
 pub mod study;
 pub mod sweep;
 pub mod trace;

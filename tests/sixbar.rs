@@ -273,3 +273,28 @@ fn an_impossible_synthesis_or_a_gait_without_its_columns_is_a_clear_error() {
     );
     assert!(!out.exists(), "no URDF left behind");
 }
+
+#[test]
+fn compare_tests_per_cycle_peaks_with_a_rank_sum() {
+    use rehabsim::study;
+    let files = [common::repo("scenarios/sixbar_empty.toml")];
+    let sets = [
+        "controller.speed_radps=2.5".to_string(),
+        "controller.speed_radps=3.5".to_string(),
+    ];
+    let v = study::compare_variants(&files, &sets).unwrap();
+    let r = study::run_all(&v, false, 2, &|| {});
+    let tests = rehabsim::stats::rank_sums(&r);
+    let names: Vec<&str> = tests.iter().map(|t| t.quantity.as_str()).collect();
+    assert_eq!(names, ["peak_abs_crank_torque_nm", "peak_abs_t_rob_nm"]);
+    for t in &tests {
+        // Whole cycles after the first over 10 s: 2 at 2.5 rad/s, 4 at 3.5 rad/s.
+        assert_eq!(t.n, (2, 4), "{t:?}");
+        assert!(t.p > 0.0 && t.p <= 1.0 && t.u >= 0.0 && t.u <= 8.0, "{t:?}");
+    }
+    let table = rehabsim::stats::rank_sum_table(&tests);
+    assert!(
+        table.contains("one value per whole gait cycle") && table.contains("| peak_abs_t_rob_nm |"),
+        "{table}"
+    );
+}

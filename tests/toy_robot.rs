@@ -369,6 +369,7 @@ impl Prepared for ToySetup {
             reference: Prepared::reference(self),
             trace: out.trace,
             incomplete: out.incomplete,
+            per_cycle: Vec::new(),
         })
     }
 }

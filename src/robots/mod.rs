@@ -37,6 +37,10 @@ pub struct RunOutput {
     pub trace: Trace,
     /// Why the run stopped before its end (divergence, Ctrl-C); `None` when it completed.
     pub incomplete: Option<String>,
+    /// Quantities sampled once per whole gait cycle (name with its unit, one value per cycle),
+    /// for rank-sum tests between runs: samples of a periodic signal are correlated, one value
+    /// per cycle is not. Empty for a robot without cycles.
+    pub per_cycle: Vec<(String, Vec<f64>)>,
 }
 
 /// A robot's validation: a `validate` scenario in, the report and the planar model out.

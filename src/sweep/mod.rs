@@ -487,6 +487,7 @@ pub fn merge(dir: &Path, partial: bool) -> Result<Merged> {
                         .unwrap_or_default(),
                     trace: Default::default(),
                     incomplete: None,
+                    per_cycle: Vec::new(),
                 }),
             };
             results[cell] = Some(RunResult {

@@ -261,6 +261,7 @@ impl Setup {
             reference: crate::robots::published(&self.file.reference),
             trace: out.trace,
             incomplete: out.incomplete,
+            per_cycle: Vec::new(),
         }
     }
 

@@ -572,6 +572,7 @@ impl Setup {
                 reference: crate::robots::published(&self.file.reference),
                 trace: outcome.trace,
                 incomplete: outcome.incomplete,
+                per_cycle: Vec::new(),
             },
             plant.log.take().unwrap_or_default(),
         ))

@@ -84,6 +84,8 @@ pub fn leg_angles(p: &Pins) -> (f64, f64) {
 struct Kept {
     crank: f64,
     speed: f64,
+    torque: f64,
+    t_rob: f64,
     thigh_err: f64,
     knee_err: f64,
 }
@@ -106,6 +108,28 @@ impl Accumulator {
             transmission: (f64::INFINITY, 0.0),
             skip_cycles,
         }
+    }
+
+    /// One value per whole gait cycle after `skip_cycles` (a crank turn from a multiple of
+    /// 2π): each cycle's peak |applied crank torque| and peak |T_rob|.
+    pub(super) fn per_cycle(&self) -> Vec<(String, Vec<f64>)> {
+        let last = self.kept.last().map_or(0.0, |k| k.crank);
+        let (first, end) = (self.skip_cycles.ceil() as i64, (last / TAU).floor() as i64);
+        let peak = |f: &dyn Fn(&Kept) -> f64| -> Vec<f64> {
+            (first..end)
+                .map(|c| {
+                    self.kept
+                        .iter()
+                        .filter(|k| (k.crank / TAU).floor() as i64 == c)
+                        .map(|k| f(k).abs())
+                        .fold(0.0, f64::max)
+                })
+                .collect()
+        };
+        vec![
+            ("peak_abs_crank_torque_nm".into(), peak(&|k| k.torque)),
+            ("peak_abs_t_rob_nm".into(), peak(&|k| k.t_rob)),
+        ]
     }
 
     /// The metrics: steady-state figures over whole crank turns after `skip_cycles`.
@@ -233,6 +257,8 @@ impl Plant for SixbarPlant<'_> {
         acc.kept.push(Kept {
             crank: q,
             speed: state.qd[self.crank],
+            torque: self.applied_nm,
+            t_rob: cmd.feedforward_nm,
             thigh_err: thigh - t_ref,
             knee_err: knee - k_ref,
         });
@@ -334,6 +360,7 @@ impl Setup {
             reference: crate::robots::published(&self.file.reference),
             trace: outcome.trace,
             incomplete: outcome.incomplete,
+            per_cycle: plant.acc.per_cycle(),
         })
     }
 }
