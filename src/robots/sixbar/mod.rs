@@ -1,12 +1,17 @@
-//! The six-bar gait trainer of Kapsalyamov, Hussain, Jamwal et al., *Stiffness control of a
-//! Stephenson III six-bar gait rehabilitation robot with a learned human-torque estimator*:
+//! The six-bar gait trainer of Kapsalyamov, Hussain, Goecke, Brown and Jamwal, *Customized
+//! stiffness control strategy for a six-bar linkage-based gait rehabilitation robot* (Robotica):
 //! one crank motor at the hip moves a thigh link GH and a shank link HEK through a Stephenson
 //! III linkage (the paper's Fig. 2).
 //!
 //! - [`geometry`]: the position analysis and its kinematic coefficients;
 //! - [`synthesis`]: the linkage's dimensions chosen to follow normative gait (`synth-sixbar`);
 //! - [`urdf`]: the design written as a URDF spanning tree with two `<rehabsim:loop>` pins;
-//! - [`model`]: the design read back from a URDF, and the analytic 1-DOF model (Eqs. 6–8).
+//! - [`model`]: the design read back from a URDF, and the analytic 1-DOF model (Eqs. 6–8);
+//! - [`setup`], [`controller`], [`run`], [`recording`]: the scenario checked, the crank-speed
+//!   controller behind the controller port, the plant on the shared loop with its metrics
+//!   measured on the engine, and what a recording shows;
+//! - [`validate`]: the 1-DOF model against the engine, and I(q) identified from it;
+//! - [`command`]: `rehabsim synth-sixbar`.
 
 pub mod command;
 pub mod controller;
