@@ -190,27 +190,6 @@ impl Report {
             ),
         );
         let links = skeleton_links(model);
-        // The root and the corners of the reach, so the 2D view frames the whole motion.
-        let reach: f64 = links.iter().map(|(_, _, tip)| tip[0].hypot(tip[1])).sum();
-        t.statics.push(StaticPoints {
-            path: "validate/body/frame".into(),
-            points: vec![
-                [0.0, 0.0],
-                [-reach, -reach],
-                [reach, -reach],
-                [-reach, reach],
-                [reach, reach],
-            ],
-            labels: vec![
-                model.links[0].name.clone(),
-                String::new(),
-                String::new(),
-                String::new(),
-                String::new(),
-            ],
-            color: rgb(110, 110, 110),
-            radius_m: 0.015,
-        });
         // One entity per side, one strip per link.
         let strips = GeometryKind::Strip {
             strips: links.len(),
@@ -233,6 +212,14 @@ impl Report {
             ),
         );
         let every = (self.physics.t.len() / 2000).max(1);
+        // The box the skeletons sweep (with the root), so the 2D view frames the whole motion.
+        let (mut lo, mut hi) = ([0.0f64; 2], [0.0f64; 2]);
+        let mut extend = |p: [f64; 2]| {
+            for k in 0..2 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        };
         for i in (0..self.physics.t.len()).step_by(every) {
             t.begin_sample(self.physics.t[i], i as i64);
             for (j, id) in ids.iter().enumerate() {
@@ -250,10 +237,10 @@ impl Report {
             let pp = model.forward_kinematics(&self.physics.q[i]);
             let pa = model.forward_kinematics(&self.analytic.q[i]);
             for (_, link, tip) in &links {
-                t.push_points(
-                    body.0,
-                    &[pp[*link].translation, pp[*link].transform_point(*tip)],
-                );
+                let (a, b) = (pp[*link].translation, pp[*link].transform_point(*tip));
+                extend(a);
+                extend(b);
+                t.push_points(body.0, &[a, b]);
             }
             for (_, link, tip) in &links {
                 t.push_points(
@@ -262,6 +249,21 @@ impl Report {
                 );
             }
         }
+        let m = 0.1 * (hi[0] - lo[0]).max(hi[1] - lo[1]).max(0.1);
+        let (lo, hi) = ([lo[0] - m, lo[1] - m], [hi[0] + m, hi[1] + m]);
+        t.statics.push(StaticPoints {
+            path: "validate/body/frame".into(),
+            points: vec![[0.0, 0.0], lo, [hi[0], lo[1]], [lo[0], hi[1]], hi],
+            labels: vec![
+                model.links[0].name.clone(),
+                String::new(),
+                String::new(),
+                String::new(),
+                String::new(),
+            ],
+            color: rgb(110, 110, 110),
+            radius_m: 0.015,
+        });
         let mut plots = Vec::new();
         for u in [Unit::Deg, Unit::Mm] {
             if self.units.contains(&u) {
@@ -272,7 +274,7 @@ impl Report {
             }
         }
         plots.push(Layout::time_series(
-            "Total energy (J)",
+            "Energy (J): kinetic + potential (the six-bar: less the crank torque's work)",
             "/validate/energy_j",
         ));
         t.layout = Some(Layout::Horizontal(
