@@ -327,6 +327,11 @@ pub fn apply_override(
     Ok(())
 }
 
+/// `true`: a serde default (`#[serde(default = "crate::scenario::yes")]`).
+pub fn yes() -> bool {
+    true
+}
+
 /// Declares a robot's scenario file (a struct deserialised from TOML, unknown keys refused)
 /// with the shared sections spliced in before the robot's own: `scenario: Meta`,
 /// `physics: PhysicsSection` and `record: RecordSection` (both defaulted). serde cannot combine

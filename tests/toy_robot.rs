@@ -282,15 +282,11 @@ impl Plant for ToyPlant<'_> {
 }
 
 impl Prepared for ToySetup {
-    fn record_by_default(&self) -> bool {
-        true
-    }
-    fn reference(&self) -> Vec<(String, f64)> {
-        self.file
-            .reference
-            .iter()
-            .map(|(k, v)| (k.clone(), *v))
-            .collect()
+    fn common(&self) -> rehabsim::robots::Common<'_> {
+        rehabsim::robots::Common {
+            record_by_default: true,
+            reference: &self.file.reference,
+        }
     }
     fn metric_names(&self) -> Vec<String> {
         let t = TrackingErrors::new(vec![Channel::length_mm("lift")], 1.5);

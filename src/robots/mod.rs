@@ -43,6 +43,32 @@ pub struct RunOutput {
     pub per_cycle: Vec<(String, Vec<f64>)>,
 }
 
+impl RunOutput {
+    /// The output of a run on the shared loop: `outcome` of [`crate::cosim::run`] on the scenario
+    /// `meta` of robot `robot`, which took `physics_steps` steps and measured `metrics`;
+    /// `reference` is the scenario's `[reference]`. No per-cycle quantities (add them after).
+    pub fn from_outcome(
+        meta: &crate::scenario::Meta,
+        robot: &str,
+        outcome: crate::cosim::Outcome,
+        physics_steps: u64,
+        metrics: Metrics,
+        reference: &std::collections::BTreeMap<String, f64>,
+    ) -> RunOutput {
+        RunOutput {
+            scenario: meta.name.clone(),
+            robot: robot.into(),
+            sim_time_s: outcome.sim_time_s,
+            physics_steps,
+            metrics,
+            reference: published(reference),
+            trace: outcome.trace,
+            incomplete: outcome.incomplete,
+            per_cycle: Vec::new(),
+        }
+    }
+}
+
 /// A robot's validation: a `validate` scenario in, the report and the planar model out.
 pub type Validator = fn(&Scenario) -> Result<(Report, PlanarModel)>;
 
@@ -77,13 +103,57 @@ pub trait Robot: Sync {
     fn forget_kept(&self) {}
 }
 
+/// What every scenario file says that the shared CLI reads: whether it records by default and
+/// the published figures it lists.
+pub struct Common<'a> {
+    /// `[record] enabled`.
+    pub record_by_default: bool,
+    /// `[reference]`: published figures by metric key.
+    pub reference: &'a std::collections::BTreeMap<String, f64>,
+}
+
+/// A robot described by its functions: the registry's entries (a robot needing more can
+/// implement [`Robot`] itself, as `tests/toy_robot.rs` does).
+pub struct Entry {
+    /// The name scenarios select it by.
+    pub name: &'static str,
+    /// [`Robot::prepare`].
+    pub prepare: fn(&Scenario) -> Result<Box<dyn Prepared>>,
+    /// [`Robot::validator`].
+    pub validator: Option<Validator>,
+    /// [`Robot::forget_kept`].
+    pub forget_kept: fn(),
+}
+
+impl Robot for Entry {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+    fn prepare(&self, scenario: &Scenario) -> Result<Box<dyn Prepared>> {
+        (self.prepare)(scenario)
+    }
+    fn validator(&self) -> Option<Validator> {
+        self.validator
+    }
+    fn forget_kept(&self) {
+        (self.forget_kept)()
+    }
+}
+
 /// A scenario prepared by its robot, ready to run (any number of times; each run is fresh).
 pub trait Prepared: Send + Sync {
+    /// The scenario file's record default and `[reference]` table.
+    fn common(&self) -> Common<'_>;
+
     /// Whether the scenario asks for a recording by default (`[record] enabled`).
-    fn record_by_default(&self) -> bool;
+    fn record_by_default(&self) -> bool {
+        self.common().record_by_default
+    }
 
     /// The published figures the scenario lists under `[reference]`, by metric key.
-    fn reference(&self) -> Vec<(String, f64)>;
+    fn reference(&self) -> Vec<(String, f64)> {
+        published(self.common().reference)
+    }
 
     /// The keys of the metrics a run reports (flattened as in the tables, `key.name` for a
     /// per-name metric), known before the run.
@@ -116,7 +186,7 @@ pub fn published(reference: &std::collections::BTreeMap<String, f64>) -> Vec<(St
 }
 
 /// Every robot this build knows: one line per robot.
-pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::CableLeg, &romres::Romres, &sixbar::Sixbar];
+pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::ROBOT, &romres::ROBOT, &sixbar::ROBOT];
 
 /// Names of the robots this build knows.
 pub fn names() -> Vec<&'static str> {

@@ -44,38 +44,23 @@ pub use run::RecordedInputs;
 pub use setup::{analytic_model, CableRef, Setup};
 
 use crate::error::Result;
-use crate::robots::{Prepared, Robot, RunOutput};
-use crate::scenario::Scenario;
+use crate::robots::{Prepared, RunOutput};
 use crate::trace::TraceSink;
 
 /// The cable leg in the robot registry.
-pub struct CableLeg;
-
-impl Robot for CableLeg {
-    fn name(&self) -> &'static str {
-        "cable_leg"
-    }
-
-    fn prepare(&self, scenario: &Scenario) -> Result<Box<dyn Prepared>> {
-        Ok(Box::new(Setup::new(scenario)?))
-    }
-
-    fn validator(&self) -> Option<crate::robots::Validator> {
-        Some(validate::run)
-    }
-
-    fn forget_kept(&self) {
-        reference::forget();
-    }
-}
+pub static ROBOT: crate::robots::Entry = crate::robots::Entry {
+    name: "cable_leg",
+    prepare: |s| Ok(Box::new(Setup::new(s)?)),
+    validator: Some(validate::run),
+    forget_kept: reference::forget,
+};
 
 impl Prepared for Setup {
-    fn record_by_default(&self) -> bool {
-        self.file.record.enabled
-    }
-
-    fn reference(&self) -> Vec<(String, f64)> {
-        crate::robots::published(&self.file.reference)
+    fn common(&self) -> crate::robots::Common<'_> {
+        crate::robots::Common {
+            record_by_default: self.file.record.enabled,
+            reference: &self.file.reference,
+        }
     }
 
     fn metric_names(&self) -> Vec<String> {

@@ -33,9 +33,6 @@ crate::scenario_file! {
     }
 }
 
-fn yes() -> bool {
-    true
-}
 fn ten() -> usize {
     10
 }
@@ -58,19 +55,19 @@ pub struct ValidateSection {
     #[serde(default)]
     pub initial_knee_deg: f64,
     /// Keep the URDF's joint springs.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub springs: bool,
     /// Keep the URDF's joint damping.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub damping: bool,
     /// Keep the URDF's joint limits.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub limits: bool,
     /// RK4 substeps per physics step (default 10).
     #[serde(default = "ten")]
     pub reference_substeps: usize,
     /// Rerun the physics at dt/2 and dt/4 (default true).
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub convergence: bool,
     /// Random states at which the engine's matrices are identified (default 8).
     #[serde(default = "eight")]

@@ -87,7 +87,7 @@ pub struct CableSection {
     pub initial_tension_n: f64,
     /// The cables tied to the splint (default true); false runs the pulleys with no load, as
     /// the step tests of section 5.1 do.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub attached: bool,
 }
 
@@ -163,7 +163,7 @@ pub struct ControllerSection {
     /// D_d,low, N·m·s/rad.
     pub d_low_nms_per_rad: f64,
     /// The disturbance observer on (default true).
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub disturbance_observer: bool,
     /// Its low-pass cut-off, Hz.
     pub observer_cutoff_hz: f64,
@@ -195,9 +195,6 @@ fn five_ms() -> f64 {
 
 fn half() -> f64 {
     0.5
-}
-fn yes() -> bool {
-    true
 }
 fn one() -> f64 {
     1.0

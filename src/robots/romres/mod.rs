@@ -30,34 +30,23 @@ pub mod validate;
 pub use setup::Setup;
 
 use crate::error::Result;
-use crate::robots::{Prepared, Robot, RunOutput};
-use crate::scenario::Scenario;
+use crate::robots::{Prepared, RunOutput};
 use crate::trace::TraceSink;
 
 /// ROMRES in the robot registry.
-pub struct Romres;
-
-impl Robot for Romres {
-    fn name(&self) -> &'static str {
-        "romres"
-    }
-
-    fn prepare(&self, scenario: &Scenario) -> Result<Box<dyn Prepared>> {
-        Ok(Box::new(Setup::new(scenario)?))
-    }
-
-    fn validator(&self) -> Option<crate::robots::Validator> {
-        Some(validate::run)
-    }
-}
+pub static ROBOT: crate::robots::Entry = crate::robots::Entry {
+    name: "romres",
+    prepare: |s| Ok(Box::new(Setup::new(s)?)),
+    validator: Some(validate::run),
+    forget_kept: || {},
+};
 
 impl Prepared for Setup {
-    fn record_by_default(&self) -> bool {
-        self.file.record.enabled
-    }
-
-    fn reference(&self) -> Vec<(String, f64)> {
-        crate::robots::published(&self.file.reference)
+    fn common(&self) -> crate::robots::Common<'_> {
+        crate::robots::Common {
+            record_by_default: self.file.record.enabled,
+            reference: &self.file.reference,
+        }
     }
 
     fn metric_names(&self) -> Vec<String> {

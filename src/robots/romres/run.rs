@@ -563,17 +563,14 @@ impl Setup {
         )?;
         let metrics = plant.acc.finish();
         Ok((
-            RunOutput {
-                scenario: self.file.scenario.name.clone(),
-                robot: "romres".into(),
-                sim_time_s: outcome.sim_time_s,
-                physics_steps: world.steps(),
+            RunOutput::from_outcome(
+                &self.file.scenario,
+                "romres",
+                outcome,
+                world.steps(),
                 metrics,
-                reference: crate::robots::published(&self.file.reference),
-                trace: outcome.trace,
-                incomplete: outcome.incomplete,
-                per_cycle: Vec::new(),
-            },
+                &self.file.reference,
+            ),
             plant.log.take().unwrap_or_default(),
         ))
     }

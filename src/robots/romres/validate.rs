@@ -48,16 +48,13 @@ pub struct ValidateSection {
     #[serde(default)]
     pub start_s: f64,
     /// Rerun at dt/2 and dt/4 (default true).
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub convergence: bool,
     /// States at which the engine's matrices are identified (default 6).
     #[serde(default = "six")]
     pub identification_states: usize,
 }
 
-fn yes() -> bool {
-    true
-}
 fn six() -> usize {
     6
 }

@@ -127,7 +127,13 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         "Written by `rehabsim synth-sixbar` (seed {}, {} starts per case, {} generations): case {}, thigh RMS {:.2} deg / max {:.2}, knee RMS {:.2} / max {:.2}",
         args.seed, args.restarts, args.generations, w.case.label(), e.thigh_rms_err_deg, e.thigh_max_err_deg, e.knee_rms_err_deg, e.knee_max_err_deg
     );
-    out.write_all(urdf::write(&w.design, &comment).as_bytes())?;
+    let text = urdf::write(&w.design, &comment).ok_or_else(|| {
+        Error::Simulation(format!(
+            "the winning design ({}) does not assemble at heel strike",
+            w.case.label()
+        ))
+    })?;
+    out.write_all(text.as_bytes())?;
     if let Some(r) = report {
         let json = serde_json::json!({
             "seed": args.seed,

@@ -351,16 +351,18 @@ impl Setup {
             trace,
             sink,
         )?;
+        let f = &self.file;
+        let metrics = plant.acc.finish();
         Ok(RunOutput {
-            scenario: self.file.scenario.name.clone(),
-            robot: "sixbar".into(),
-            sim_time_s: outcome.sim_time_s,
-            physics_steps: world.steps(),
-            metrics: plant.acc.finish(),
-            reference: crate::robots::published(&self.file.reference),
-            trace: outcome.trace,
-            incomplete: outcome.incomplete,
             per_cycle: plant.acc.per_cycle(),
+            ..RunOutput::from_outcome(
+                &f.scenario,
+                "sixbar",
+                outcome,
+                world.steps(),
+                metrics,
+                &f.reference,
+            )
         })
     }
 }

@@ -90,7 +90,7 @@ pub struct ControllerSection {
     #[serde(default)]
     pub kd_nms_per_rad: f64,
     /// Add the 1-DOF model's torque for the reference (T_rob) to the PD.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::scenario::yes")]
     pub feedforward: bool,
     /// The torque of `constant_torque`, N·m.
     #[serde(default)]
@@ -102,9 +102,6 @@ fn default_speed() -> f64 {
 }
 fn default_ramp() -> f64 {
     1.0
-}
-fn yes() -> bool {
-    true
 }
 
 /// `[sensors]`.

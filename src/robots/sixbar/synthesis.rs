@@ -354,7 +354,8 @@ pub struct Evaluation {
     pub transmission_c_deg: (f64, f64),
     /// The same at H (deg).
     pub transmission_h_deg: (f64, f64),
-    /// Crank angles (of 360) at which a dyad does not assemble.
+    /// Crank angles (of the 360 of the turn and the gait's samples) at which a dyad does not
+    /// assemble.
     pub unassembled: usize,
     /// Degrees by which the worst transmission angle leaves its band (0 when inside).
     pub transmission_violation_deg: f64,
@@ -381,7 +382,13 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
     }
     let (mut st, mut sk, mut mt, mut mk, mut n) = (0.0, 0.0, 0.0f64, 0.0f64, 0usize);
     for i in 0..gait.phase.len() {
-        if let Some(p) = d.pose(d.crank_angle(gait.phase[i])) {
+        // A gait sample where the linkage does not assemble counts against it as a turn sample
+        // does: a design is feasible only where every pose it is judged at exists.
+        let pose = d.pose(d.crank_angle(gait.phase[i]));
+        if pose.is_none() {
+            unassembled += 1;
+        }
+        if let Some(p) = pose {
             let (t, k) = Design::leg_angles(&p);
             let (et, ek) = (
                 (t - gait.thigh[i]).to_degrees(),

@@ -56,11 +56,10 @@ pub fn bar_inertia(pins: &[P2]) -> (f64, P2, f64) {
     (m, com, i)
 }
 
-/// The URDF of a design; `comment` goes at the top (what produced it).
-pub fn write(d: &Design, comment: &str) -> String {
-    let p: Pose = d
-        .pose(d.crank_angle(0.0))
-        .expect("a synthesised design assembles at heel strike");
+/// The URDF of a design; `comment` goes at the top (what produced it). `None` when the design
+/// does not assemble at heel strike (its pose there is the URDF's zero).
+pub fn write(d: &Design, comment: &str) -> Option<String> {
+    let p: Pose = d.pose(d.crank_angle(0.0))?;
     let pins = p.link_pins();
     let mut s = String::new();
     let _ = writeln!(s, r#"<?xml version="1.0"?>"#);
@@ -137,5 +136,5 @@ pub fn write(d: &Design, comment: &str) -> String {
         r#"  <rehabsim:loop name="close_E" frame1="coupler_E" frame2="shank_E"/>"#
     );
     let _ = writeln!(s, "</robot>");
-    s
+    Some(s)
 }

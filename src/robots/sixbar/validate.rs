@@ -73,12 +73,25 @@ fn full(setup: &Setup, q: [f64; 5]) -> Vec<f64> {
     v
 }
 
-fn state(setup: &Setup, q: f64, qd: f64) -> (Vec<f64>, Vec<f64>) {
+/// Every joint's coordinate and rate at crank coordinate q; an error where the linkage does not
+/// assemble (a URDF whose crank does not turn fully, a start where it cannot be).
+fn state(setup: &Setup, q: f64, qd: f64) -> Result<(Vec<f64>, Vec<f64>)> {
     let l = &setup.linkage;
-    (
-        full(setup, l.joint_positions(q).expect("assembles")),
-        full(setup, l.joint_velocities(q, qd).expect("assembles")),
-    )
+    match (l.joint_positions(q), l.joint_velocities(q, qd)) {
+        (Some(p), Some(v)) => Ok((full(setup, p), full(setup, v))),
+        _ => Err(unassembled(setup, q)),
+    }
+}
+
+fn unassembled(setup: &Setup, q: f64) -> crate::error::Error {
+    crate::error::Error::Urdf {
+        file: setup.model.source.clone(),
+        message: format!(
+            "the six-bar does not assemble at crank coordinate {:.1} deg ({:.1} % of the gait cycle): the validation needs a crank that turns fully",
+            q.to_degrees(),
+            100.0 * q / std::f64::consts::TAU
+        ),
+    }
 }
 
 /// The engine under `torque(step, world)`; samples (t, q, qd) and the energy book.
@@ -94,7 +107,7 @@ fn engine(
             ..c.settings
         },
     )?;
-    let (q, qd) = state(c.setup, c.q0, 0.0);
+    let (q, qd) = state(c.setup, c.q0, 0.0)?;
     w.set_state(&q, &qd)?;
     let crank = c.setup.linkage.index.joints[0];
     let n = c.setup.model.ndofs();
@@ -213,7 +226,7 @@ fn identify(setup: &Setup, settings: &PhysicsSettings, q: f64, speed: f64) -> Re
                 ..*settings
             },
         )?;
-        let (qq, qd) = state(setup, q, qd0);
+        let (qq, qd) = state(setup, q, qd0)?;
         w.set_state(&qq, &qd)?;
         for _ in 0..IDENTIFY_STEPS {
             w.apply_joint_effort(crank, tau);
@@ -380,7 +393,10 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             ..settings
         };
         let [i_c, _, _] = identify(&setup, &converged, q, w)?;
-        let (i_a, di_a, g_a) = setup.linkage.reduced(q).expect("assembles over the turn");
+        let (i_a, di_a, g_a) = setup
+            .linkage
+            .reduced(q)
+            .ok_or_else(|| unassembled(&setup, q))?;
         let c_a = 0.5 * di_a * w * w;
         ei = ei.max(((i_e - i_a) / i_a).abs());
         ei_converged = ei_converged.max(((i_c - i_a) / i_a).abs());
