@@ -139,6 +139,10 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
             "seed": args.seed,
             "effort": effort,
             "constraints": constraints,
+            "search_space": super::synthesis::search_space(&constraints)
+                .into_iter()
+                .map(|(name, lo, hi)| serde_json::json!({ "parameter": name, "lower": lo, "upper": hi }))
+                .collect::<Vec<_>>(),
             "winner": w.case.label(),
             "design": w.design,
             "evaluation": w.evaluation,

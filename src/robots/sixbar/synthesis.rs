@@ -238,6 +238,17 @@ pub const PARAMETERS: [&str; 13] = [
     "crank_at_heel_strike_rad",
 ];
 
+/// The search space: each parameter's name with its bounds under `c` (the report lists it).
+pub fn search_space(c: &Constraints) -> Vec<(&'static str, f64, f64)> {
+    let (lo, hi) = bounds(c);
+    PARAMETERS
+        .iter()
+        .zip(lo)
+        .zip(hi)
+        .map(|((n, l), h)| (*n, l, h))
+        .collect()
+}
+
 /// One case: the crank direction and the two assembly branches.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Case {
@@ -354,8 +365,7 @@ pub struct Evaluation {
     pub transmission_c_deg: (f64, f64),
     /// The same at H (deg).
     pub transmission_h_deg: (f64, f64),
-    /// Crank angles (of the 360 of the turn and the gait's samples) at which a dyad does not
-    /// assemble.
+    /// Crank angles (of 360) at which a dyad does not assemble.
     pub unassembled: usize,
     /// Degrees by which the worst transmission angle leaves its band (0 when inside).
     pub transmission_violation_deg: f64,
@@ -381,13 +391,12 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
         }
     }
     let (mut st, mut sk, mut mt, mut mk, mut n) = (0.0, 0.0, 0.0f64, 0.0f64, 0usize);
+    let mut gait_unassembled = 0usize;
     for i in 0..gait.phase.len() {
-        // A gait sample where the linkage does not assemble counts against it as a turn sample
-        // does: a design is feasible only where every pose it is judged at exists.
+        // A design is feasible only where every pose it is judged at exists (the gait's
+        // samples are not among the turn's); the cost's path to feasibility counts the turn's.
         let pose = d.pose(d.crank_angle(gait.phase[i]));
-        if pose.is_none() {
-            unassembled += 1;
-        }
+        gait_unassembled += usize::from(pose.is_none());
         if let Some(p) = pose {
             let (t, k) = Design::leg_angles(&p);
             let (et, ek) = (
@@ -430,6 +439,7 @@ pub fn evaluate(d: &Design, gait: &Gait, c: &Constraints) -> Evaluation {
             f64::INFINITY
         },
         feasible: unassembled == 0
+            && gait_unassembled == 0
             && viol <= 0.0
             && d.a[0].hypot(d.a[1]) <= c.max_crank_pivot_from_hip_m + 1e-9,
     }
