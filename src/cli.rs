@@ -38,6 +38,9 @@ pub enum Command {
     /// Synthesise the six-bar gait trainer's linkage to normative gait: write its URDF and a
     /// JSON report of every case searched.
     SynthSixbar(crate::robots::sixbar::command::SynthArgs),
+    /// Train the six-bar's human-torque estimator (4-32-1, Eqs. 10-12) on data the simulation
+    /// generates; write its weights and a training report.
+    TrainEstimator(crate::robots::sixbar::training::TrainArgs),
 }
 
 /// Arguments of `compare`.
@@ -162,6 +165,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep(&args),
         Command::SweepMerge(args) => sweep_merge(&args),
         Command::SynthSixbar(args) => crate::robots::sixbar::command::synth(&args),
+        Command::TrainEstimator(args) => crate::robots::sixbar::training::command(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

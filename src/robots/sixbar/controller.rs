@@ -1,8 +1,12 @@
 //! The crank controller behind the controller port: it reads the crank encoder, differences
 //! it into a filtered speed, and drives the crank along a constant-speed reference (ramped up
 //! from rest) with the 1-DOF model's torque for the reference (T_rob, Eqs. 6–8, from its own
-//! copy of the model) plus a PD on the error; or holds a constant torque, open loop.
+//! copy of the model) plus a PD on the error; or holds a constant torque, open loop; or,
+//! with a human strapped in, stiffness control (section 2.4, Fig. 3): T_rob, plus the human
+//! torque its estimator reads from the load cells and the crank, plus a stiffness on the
+//! crank's error that rises while the robot carries the leg and falls when the human walks.
 
+use super::estimator::Estimator;
 use super::model::Linkage;
 use super::setup::{ControllerSection, Mode};
 use crate::cosim;
@@ -14,6 +18,11 @@ pub struct Sensors {
     pub t_s: f64,
     /// The crank encoder: its angle from heel strike, quantised (rad).
     pub crank_rad: f64,
+    /// The thigh and shank load cells (F_th, F_sh), N; 0 without a human.
+    pub load_cells_n: [f64; 2],
+    /// The true human torque at the crank (N·m), delivered only to a controller whose
+    /// estimator is `truth` (the ceiling a learned estimator is compared with).
+    pub true_human_torque_nm: Option<f64>,
 }
 
 /// What it decides.
@@ -27,6 +36,10 @@ pub struct Command {
     pub reference: [f64; 3],
     /// The controller's estimate of the crank speed, rad/s.
     pub speed_estimate_radps: f64,
+    /// The estimated human torque τ̂_h (N·m), when there is an estimator.
+    pub human_estimate_nm: f64,
+    /// The stiffness in use, N·m/rad, and the assistance a in [0, 1] (stiffness mode).
+    pub stiffness: [f64; 2],
 }
 
 /// The constant-speed reference from `q0` at rest: the speed ramps linearly to `speed` over
@@ -54,6 +67,9 @@ pub struct Controller {
     filter_s: f64,
     last: Option<f64>,
     speed: f64,
+    estimator: Option<Estimator>,
+    human_filtered: f64,
+    human_average: f64,
 }
 
 impl Controller {
@@ -67,7 +83,26 @@ impl Controller {
             filter_s,
             last: None,
             speed: w0,
+            estimator: None,
+            human_filtered: 0.0,
+            human_average: 0.0,
         }
+    }
+
+    /// The same with a human-torque estimator.
+    pub fn with_estimator(mut self, estimator: Option<Estimator>) -> Self {
+        self.estimator = estimator;
+        self
+    }
+}
+
+/// The weight of a new sample in a first-order low-pass of time constant `tau` sampled every
+/// `dt`.
+fn blend(dt: f64, tau: f64) -> f64 {
+    if tau > 0.0 {
+        dt / (tau + dt)
+    } else {
+        1.0
     }
 }
 
@@ -79,14 +114,13 @@ impl cosim::Controller for Controller {
         // Speed from the encoder's difference, first-order filtered.
         if let Some(prev) = self.last {
             let raw = (s.crank_rad - prev) / self.period_s;
-            let a = if self.filter_s > 0.0 {
-                self.period_s / (self.filter_s + self.period_s)
-            } else {
-                1.0
-            };
-            self.speed += a * (raw - self.speed);
+            self.speed += blend(self.period_s, self.filter_s) * (raw - self.speed);
         }
         self.last = Some(s.crank_rad);
+        let human = match &self.estimator {
+            Some(e) => e.estimate(s, self.speed),
+            None => 0.0,
+        };
         let c = &self.cfg;
         let r = reference(self.q0, c.speed_radps, c.ramp_s, s.t_s);
         match c.mode {
@@ -95,7 +129,36 @@ impl cosim::Controller for Controller {
                 feedforward_nm: 0.0,
                 reference: r,
                 speed_estimate_radps: self.speed,
+                human_estimate_nm: human,
+                stiffness: [0.0; 2],
             },
+            Mode::Stiffness => {
+                let st = &c.stiffness;
+                self.human_filtered +=
+                    blend(self.period_s, st.human_filter_s) * (human - self.human_filtered);
+                self.human_average +=
+                    blend(self.period_s, st.average_s) * (human.abs() - self.human_average);
+                let a = (self.human_average / st.carry_torque_nm).clamp(0.0, 1.0);
+                let k = st.k_min_nm_per_rad + (st.k_max_nm_per_rad - st.k_min_nm_per_rad) * a;
+                let ff = self
+                    .model
+                    .torque(s.crank_rad, self.speed, r[2])
+                    .unwrap_or(0.0);
+                let h = if st.human_feedforward {
+                    self.human_filtered
+                } else {
+                    0.0
+                };
+                let pd = k * (r[0] - s.crank_rad) + c.kd_nms_per_rad * (r[1] - self.speed);
+                Command {
+                    torque_nm: ff + h + pd,
+                    feedforward_nm: ff,
+                    reference: r,
+                    speed_estimate_radps: self.speed,
+                    human_estimate_nm: human,
+                    stiffness: [k, a],
+                }
+            }
             Mode::Speed => {
                 let ff = if c.feedforward {
                     self.model
@@ -111,6 +174,8 @@ impl cosim::Controller for Controller {
                     feedforward_nm: ff,
                     reference: r,
                     speed_estimate_radps: self.speed,
+                    human_estimate_nm: human,
+                    stiffness: [c.kp_nm_per_rad, 1.0],
                 }
             }
         }

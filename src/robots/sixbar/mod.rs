@@ -11,16 +11,22 @@
 //!   controller behind the controller port, the plant on the shared loop with its metrics
 //!   measured on the engine, and what a recording shows;
 //! - [`validate`]: the 1-DOF model against the engine, and I(q) identified from it;
+//! - [`human`]: the subject's leg strapped in by two braces, with load cells (part 2);
+//! - [`estimator`], [`training`]: the human-torque estimator h of Eqs. 9–12 and
+//!   `rehabsim train-estimator`;
 //! - [`command`]: `rehabsim synth-sixbar`.
 
 pub mod command;
 pub mod controller;
+pub mod estimator;
 pub mod geometry;
+pub mod human;
 pub mod model;
 pub mod recording;
 pub mod run;
 pub mod setup;
 pub mod synthesis;
+pub mod training;
 pub mod urdf;
 pub mod validate;
 
@@ -47,7 +53,7 @@ impl Prepared for Setup {
     }
 
     fn metric_names(&self) -> Vec<String> {
-        run::metric_names()
+        run::metric_names(self.human.is_some(), self.estimator.is_some())
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -24,6 +24,39 @@ pub(super) struct Sample<'a> {
     pub applied_nm: f64,
     pub gaps_m: [f64; 2],
     pub transmission: [f64; 2],
+    pub human: Option<HumanSample>,
+}
+
+/// The strapped-in human at a recorded instant.
+pub(super) struct HumanSample {
+    /// Hip and knee positions (the human links' origins), m.
+    pub hip: [f64; 2],
+    pub knee: [f64; 2],
+    /// Knee to ankle, m, and the shank link's angle (its zero hangs straight down).
+    pub ankle_m: f64,
+    pub shank_angle: f64,
+    /// Hip and knee flexion, rad.
+    pub leg: [f64; 2],
+    /// Load cells as read and the true forces (thigh, shank), N.
+    pub cells: [f64; 2],
+    pub forces: [f64; 2],
+    /// The true human torque at the crank, N·m.
+    pub truth_nm: f64,
+    pub effort: f64,
+    /// Each brace's two ends (human, robot), m.
+    pub braces: [[[f64; 2]; 2]; 2],
+}
+
+/// The human's series and tracks.
+struct HumanTracks {
+    leg: TrackId,
+    braces: TrackId,
+    hip: SeriesId,
+    knee: SeriesId,
+    forces: [SeriesId; 4],
+    torque: [SeriesId; 2],
+    stiffness: SeriesId,
+    assistance: [SeriesId; 2],
 }
 
 /// The series and tracks, declared.
@@ -38,6 +71,7 @@ pub(super) struct Recorder {
     links: [TrackId; 5],
     ghost: TrackId,
     pins: TrackId,
+    human: Option<HumanTracks>,
 }
 
 impl Recorder {
@@ -133,7 +167,40 @@ impl Recorder {
             color: rgb(140, 110, 80),
             radius_m: 0.015,
         });
-        t.layout = Some(layout());
+        let human = setup.human.as_ref().map(|_| HumanTracks {
+            leg: t.add_track(
+                "sixbar/human_leg",
+                GeometryKind::Strip { strips: 1 },
+                3,
+                &[rgb(205, 133, 63)],
+                &[0.03],
+            ),
+            braces: t.add_track(
+                "sixbar/braces",
+                GeometryKind::Points,
+                4,
+                &[style::PURPLE],
+                &[0.018],
+            ),
+            hip: t.add_plot_series("thigh_deg", "deg", "thigh", "human", style::light(3)),
+            knee: t.add_plot_series("knee_deg", "deg", "knee", "human", style::light(1)),
+            forces: [
+                t.add_plot_series("brace_force_n", "n", "F_th", "load cell", b),
+                t.add_plot_series("brace_force_n", "n", "F_th", "true", style::light(0)),
+                t.add_plot_series("brace_force_n", "n", "F_sh", "load cell", o),
+                t.add_plot_series("brace_force_n", "n", "F_sh", "true", style::light(1)),
+            ],
+            torque: [
+                t.add_plot_series("human_torque_nm", "nm", "human", "true", style::INK),
+                t.add_plot_series("human_torque_nm", "nm", "human", "estimated", r),
+            ],
+            stiffness: t.add_plot_series("stiffness_nm_per_rad", "nm_per_rad", "stiffness", "K", b),
+            assistance: [
+                t.add_plot_series("assistance", "", "assistance", "a", b),
+                t.add_plot_series("assistance", "", "human", "effort", g),
+            ],
+        });
+        t.layout = Some(layout(human.is_some()));
         (
             Recorder {
                 thigh,
@@ -146,6 +213,7 @@ impl Recorder {
                 links,
                 ghost,
                 pins,
+                human,
             },
             t,
         )
@@ -193,10 +261,32 @@ impl Recorder {
         ];
         t.push_points(self.ghost, &[[0.0, 0.0], knee, ankle]);
         t.push_points(self.pins, &[p.a, p.b, p.g, p.d, p.c, p.e, p.h, p.k]);
+        if let (Some(h), Some(tr)) = (&s.human, &self.human) {
+            let ankle = [
+                h.knee[0] + h.ankle_m * h.shank_angle.sin(),
+                h.knee[1] - h.ankle_m * h.shank_angle.cos(),
+            ];
+            t.push_points(tr.leg, &[h.hip, h.knee, ankle]);
+            let b = h.braces;
+            t.push_points(tr.braces, &[b[0][0], b[0][1], b[1][0], b[1][1]]);
+            t.push(tr.hip, deg(h.leg[0]));
+            t.push(tr.knee, deg(h.leg[1]));
+            for (i, v) in [h.cells[0], h.forces[0], h.cells[1], h.forces[1]].into_iter().enumerate() {
+                t.push(tr.forces[i], v);
+            }
+            t.push(tr.torque[0], h.truth_nm);
+            t.push(tr.torque[1], s.cmd.human_estimate_nm);
+            t.push(tr.stiffness, s.cmd.stiffness[0]);
+            t.push(tr.assistance[0], s.cmd.stiffness[1]);
+            t.push(tr.assistance[1], h.effort);
+        }
     }
 }
 
-fn layout() -> Layout {
+fn layout(human: bool) -> Layout {
+    if human {
+        return human_layout();
+    }
     Layout::Horizontal(
         vec![
             Layout::spatial("Six-bar linkage, normative leg in grey", "/sixbar", &[]),
@@ -230,5 +320,57 @@ fn layout() -> Layout {
             ]),
         ],
         vec![0.36, 0.34, 0.30],
+    )
+}
+
+fn human_layout() -> Layout {
+    Layout::Horizontal(
+        vec![
+            Layout::spatial(
+                "Six-bar with the human leg strapped in (brown), braces purple, normative leg grey",
+                "/sixbar",
+                &[],
+            ),
+            Layout::Vertical(vec![
+                Layout::time_series(
+                    "Thigh angle from vertical: link GH, human, normative (deg)",
+                    "/plots/thigh_deg",
+                ),
+                Layout::time_series(
+                    "Knee flexion: link HEK, human, normative (deg)",
+                    "/plots/knee_deg",
+                ),
+                Layout::time_series(
+                    "Brace forces across the links: load cell and true (N)",
+                    "/plots/brace_force_n",
+                ),
+            ]),
+            Layout::Vertical(vec![
+                Layout::time_series(
+                    "Crank torque: applied (T_rob), asked, empty-robot model (N·m)",
+                    "/plots/crank_torque_nm",
+                ),
+                Layout::time_series(
+                    "Human torque at the crank: true and estimated (N·m)",
+                    "/plots/human_torque_nm",
+                ),
+                Layout::Tabs(vec![
+                    Layout::time_series(
+                        "Assistance a and the human's effort (0-1)",
+                        "/plots/assistance",
+                    ),
+                    Layout::time_series(
+                        "Stiffness on the crank error (N·m/rad)",
+                        "/plots/stiffness_nm_per_rad",
+                    ),
+                    Layout::time_series(
+                        "Crank speed and reference (rad/s)",
+                        "/plots/crank_speed_radps",
+                    ),
+                    Layout::time_series("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm"),
+                ]),
+            ]),
+        ],
+        vec![0.34, 0.33, 0.33],
     )
 }

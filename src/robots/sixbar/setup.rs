@@ -28,6 +28,18 @@ crate::scenario_file! {
         /// `[metrics]`.
         #[serde(default)]
         pub metrics: MetricsSection,
+        /// `[subject]`: a person strapped in (absent: the linkage alone).
+        #[serde(default)]
+        pub subject: Option<super::human::SubjectSection>,
+        /// `[human]`: what the subject does (needs `[subject]`).
+        #[serde(default)]
+        pub human: Option<super::human::HumanSection>,
+        /// `[braces]`: the straps and load cells (needs `[subject]`).
+        #[serde(default)]
+        pub braces: Option<super::human::BracesSection>,
+        /// `[estimator]`: the human-torque estimator the stiffness controller uses.
+        #[serde(default)]
+        pub estimator: Option<super::estimator::EstimatorSection>,
         /// `[reference]`: published figures by metric key.
         #[serde(default)]
         pub reference: BTreeMap<String, f64>,
@@ -67,6 +79,49 @@ pub enum Mode {
     Speed,
     /// A constant torque (`torque_nm`), open loop.
     ConstantTorque,
+    /// Stiffness control (section 2.4, Fig. 3): T_rob for the reference, plus the estimated
+    /// human torque fed forward, plus a stiffness (and damping) on the crank's error from the
+    /// constant-speed reference whose assistance follows how much the human leans on the
+    /// robot (see [`StiffnessSection`]).
+    Stiffness,
+}
+
+/// `[controller.stiffness]`: the stiffness schedule of `mode = "stiffness"`.
+///
+/// The estimator's output τ̂_h is Eq. 12's target, τ_motor − τ_r: the torque the motor spends
+/// on the human. A relaxed leg must be carried, so |τ̂_h| is large; a walking human carries
+/// their own leg and |τ̂_h| falls towards 0. The assistance a = clamp(⟨|τ̂_h|⟩ / carry, 0, 1),
+/// ⟨·⟩ a first-order average over about a gait cycle, sets the stiffness
+/// K = K_min + (K_max − K_min)·a: the robot gives way as the human's own effort rises and holds
+/// the leg on its path when the human is passive.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StiffnessSection {
+    /// Stiffness with the human passive (a = 1), N·m/rad.
+    pub k_max_nm_per_rad: f64,
+    /// Stiffness with the human carrying the leg (a = 0), N·m/rad.
+    pub k_min_nm_per_rad: f64,
+    /// ⟨|τ̂_h|⟩ at which the assistance is full, N·m.
+    pub carry_torque_nm: f64,
+    /// Time constant of ⟨|τ̂_h|⟩, s.
+    pub average_s: f64,
+    /// Time constant of the low-pass on τ̂_h before it is fed forward, s.
+    pub human_filter_s: f64,
+    /// Feed τ̂_h forward (Fig. 3 adds it to T_rob).
+    pub human_feedforward: bool,
+}
+
+impl Default for StiffnessSection {
+    fn default() -> Self {
+        StiffnessSection {
+            k_max_nm_per_rad: 400.0,
+            k_min_nm_per_rad: 20.0,
+            carry_torque_nm: 6.0,
+            average_s: 1.0,
+            human_filter_s: 0.02,
+            human_feedforward: true,
+        }
+    }
 }
 
 /// `[controller]`.
@@ -95,6 +150,9 @@ pub struct ControllerSection {
     /// The torque of `constant_torque`, N·m.
     #[serde(default)]
     pub torque_nm: f64,
+    /// The stiffness schedule of `stiffness`.
+    #[serde(default)]
+    pub stiffness: StiffnessSection,
 }
 
 fn default_speed() -> f64 {
@@ -175,6 +233,10 @@ pub struct Setup {
     pub schedule: Schedule,
     /// The normative gait the link angles are judged against.
     pub gait: Gait,
+    /// The human strapped in, if there is one.
+    pub human: Option<super::human::Human>,
+    /// The human-torque estimator, if the controller uses one.
+    pub estimator: Option<super::estimator::Estimator>,
 }
 
 /// The largest loop gap the initial pose may leave (m).
@@ -184,7 +246,7 @@ impl Setup {
     /// Reads and checks a scenario.
     pub fn new(scenario: &Scenario) -> Result<Setup> {
         let file: SixbarFile = scenario.parse()?;
-        let model = scenario.load_urdf("model.urdf", &file.model.urdf)?;
+        let mut model = scenario.load_urdf("model.urdf", &file.model.urdf)?;
         let linkage = Linkage::from_model(&model, file.physics.gravity_mps2).map_err(|e| {
             scenario.error_at(
                 "model.urdf",
@@ -298,12 +360,40 @@ impl Setup {
                     format!("model.urdf = \"{}\": {e}", file.model.urdf),
                 )
             })?;
+        let gait = Gait::normative();
+        let human = match (&file.subject, &file.human, &file.braces) {
+            (Some(subject), h, b) => {
+                let (human, combined) = super::human::Human::resolve(
+                    scenario,
+                    &model,
+                    &linkage,
+                    subject,
+                    &h.clone().unwrap_or_default(),
+                    &b.clone().unwrap_or_default(),
+                    &gait,
+                    q0,
+                )?;
+                model = combined;
+                Some(human)
+            }
+            (None, Some(_), _) | (None, _, Some(_)) => {
+                let key = if file.human.is_some() { "human" } else { "braces" };
+                return Err(scenario.error_at(
+                    key,
+                    format!("[{key}] needs a [subject] to strap in (mass_kg, height_m)"),
+                ));
+            }
+            (None, None, None) => None,
+        };
+        let estimator = super::estimator::Estimator::from_scenario(scenario, &file, human.is_some())?;
         Ok(Setup {
             file,
             model,
             linkage,
             schedule,
-            gait: Gait::normative(),
+            gait,
+            human,
+            estimator,
         })
     }
 
@@ -320,6 +410,13 @@ impl Setup {
         for (k, &j) in l.index.joints.iter().enumerate() {
             fq[j] = q[k];
             fqd[j] = qd[k];
+        }
+        if let Some(h) = &self.human {
+            let (hq, hqd) = h.initial_state(l, q0, w0);
+            for i in 0..2 {
+                fq[h.joints[i]] = hq[i];
+                fqd[h.joints[i]] = hqd[i];
+            }
         }
         (fq, fqd)
     }

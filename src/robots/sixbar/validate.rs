@@ -347,6 +347,8 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             let sensors = Sensors {
                 t_s: s as f64 * dt,
                 crank_rad: (qbuf[crank] / counts).round() * counts,
+                load_cells_n: [0.0; 2],
+                true_human_torque_nm: None,
             };
             held = ctl.update(&sensors).torque_nm.clamp(-peak, peak);
         }
