@@ -83,6 +83,8 @@ pub struct RankSum {
     pub n: (usize, usize),
     /// Each run's median over its cycles.
     pub medians: (f64, f64),
+    /// Each run's mean and standard deviation over its cycles (Table 1's "± within-subject").
+    pub mean_sd: ((f64, f64), (f64, f64)),
     /// U of the first run's sample.
     pub u: f64,
     /// Two-sided p-value.
@@ -97,6 +99,14 @@ fn median(v: &[f64]) -> f64 {
         n if n % 2 == 1 => s[n / 2],
         n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
     }
+}
+
+/// Mean and (sample) standard deviation.
+fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (m, var.sqrt())
 }
 
 /// Every per-cycle quantity the first successful run and another share, tested.
@@ -120,6 +130,7 @@ pub fn rank_sums(results: &[RunResult]) -> Vec<RankSum> {
                     runs: (first.to_string(), name.to_string()),
                     n: (x.len(), y.len()),
                     medians: (median(x), median(y)),
+                    mean_sd: (mean_sd(x), mean_sd(y)),
                     u,
                     p,
                 });
@@ -136,18 +147,24 @@ pub fn rank_sum_table(tests: &[RankSum]) -> String {
     }
     let f = crate::metrics::fmt;
     let mut t = String::from(
-        "\nWilcoxon rank-sum (Mann-Whitney U, two-sided) on one value per whole gait cycle:\n\n| quantity (per cycle) | runs | cycles | medians | U | p |\n|---|---|---|---|---:|---:|\n",
+        "\nWilcoxon rank-sum (Mann-Whitney U, two-sided) on one value per whole gait cycle (the samples of a periodic signal are correlated; one value per cycle is not):\n\n| quantity (per cycle) | runs | cycles | mean ± sd | medians | ratio of medians | U | p |\n|---|---|---|---|---|---:|---:|---:|\n",
     );
     for r in tests {
+        let ((m0, s0), (m1, s1)) = r.mean_sd;
         t += &format!(
-            "| {} | {} vs {} | {} / {} | {} / {} | {} | {} |\n",
+            "| {} | {} vs {} | {} / {} | {} ± {} / {} ± {} | {} / {} | {} | {} | {} |\n",
             r.quantity,
             r.runs.0,
             r.runs.1,
             r.n.0,
             r.n.1,
+            f(m0),
+            f(s0),
+            f(m1),
+            f(s1),
             f(r.medians.0),
             f(r.medians.1),
+            f(r.medians.1 / r.medians.0),
             f(r.u),
             f(r.p)
         );

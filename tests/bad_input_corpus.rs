@@ -59,6 +59,15 @@ fn every_bad_input_gets_its_error() {
             cmd.arg(common::repo(scenario))
                 .arg("--set")
                 .arg(format!("model.urdf=\"{}\"", path.display()));
+        } else if case.file.ends_with(".json") {
+            // A six-bar estimator's weights file, read by the scenario that names it.
+            let scenario = case
+                .scenario
+                .as_deref()
+                .unwrap_or("scenarios/sixbar_active.toml");
+            cmd.arg(common::repo(scenario))
+                .arg("--set")
+                .arg(format!("estimator.weights=\"{}\"", path.display()));
         } else {
             cmd.arg(&path);
         }

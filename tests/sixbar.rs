@@ -148,7 +148,7 @@ fn the_empty_robot_turns_at_constant_speed_with_its_loops_closed() {
         "{}",
         get("crank_speed_ripple_pct")
     );
-    let peak = get("peak_abs_crank_torque_nm");
+    let peak = get("peak_abs_t_rob_nm");
     assert!(peak > 0.1 && peak <= 120.0, "{peak}");
 }
 
@@ -286,7 +286,7 @@ fn compare_tests_per_cycle_peaks_with_a_rank_sum() {
     let r = study::run_all(&v, false, 2, &|| {});
     let tests = rehabsim::stats::rank_sums(&r);
     let names: Vec<&str> = tests.iter().map(|t| t.quantity.as_str()).collect();
-    assert_eq!(names, ["peak_abs_crank_torque_nm", "peak_abs_t_rob_nm"]);
+    assert_eq!(names, ["peak_abs_t_rob_nm", "peak_abs_t_model_nm"]);
     for t in &tests {
         // Whole cycles after the first over 10 s: 2 at 2.5 rad/s, 4 at 3.5 rad/s.
         assert_eq!(t.n, (2, 4), "{t:?}");

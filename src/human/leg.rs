@@ -109,7 +109,8 @@ impl Leg {
         let m11 = t.inertia_kgm2 + m1 * c1 * c1 + m2 * l1 * l1;
         let m12 = m2 * l1 * c2 * cs;
         let m22 = s.inertia_kgm2 + m2 * c2 * c2;
-        let q1 = m11 * a1 + m12 * a2 + m2 * l1 * c2 * sn * w2 * w2 + (m1 * c1 + m2 * l1) * g * p1.sin();
+        let q1 =
+            m11 * a1 + m12 * a2 + m2 * l1 * c2 * sn * w2 * w2 + (m1 * c1 + m2 * l1) * g * p1.sin();
         let q2 = m12 * a1 + m22 * a2 - m2 * l1 * c2 * sn * w1 * w1 + m2 * c2 * g * p2.sin();
         [q1 + q2, -q2]
     }
@@ -222,7 +223,10 @@ impl Walker {
         let r = self.reference.each_ref().map(|p| p.at(phase));
         let qr = [r[0][0], r[1][0]];
         let qdr = [r[0][1] * phase_rate, r[1][1] * phase_rate];
-        let qddr = [r[0][2] * phase_rate * phase_rate, r[1][2] * phase_rate * phase_rate];
+        let qddr = [
+            r[0][2] * phase_rate * phase_rate,
+            r[1][2] * phase_rate * phase_rate,
+        ];
         // Computed torque on the human's own body: its dynamics at the state it feels with
         // the reference's acceleration, cancelling the resistance it feels, a PD on the error.
         let id = self.leg.inverse_dynamics(q, qd, qddr, self.g_mps2);
@@ -280,10 +284,16 @@ mod tests {
                 k + p
             };
             let rate = (e(t + h) - e(t - h)) / (2.0 * h);
-            assert!((power - rate).abs() < 1e-5 * (1.0 + rate.abs()), "{power} {rate}");
+            assert!(
+                (power - rate).abs() < 1e-5 * (1.0 + rate.abs()),
+                "{power} {rate}"
+            );
         }
         // Hanging still: no torque; held horizontal: the static moment.
-        assert_eq!(l.inverse_dynamics([0.0; 2], [0.0; 2], [0.0; 2], g), [0.0, 0.0]);
+        assert_eq!(
+            l.inverse_dynamics([0.0; 2], [0.0; 2], [0.0; 2], g),
+            [0.0, 0.0]
+        );
         let h = l.inverse_dynamics([std::f64::consts::FRAC_PI_2, 0.0], [0.0; 2], [0.0; 2], g);
         let moment = g
             * (l.thigh.mass_kg * l.thigh.com_m
@@ -293,7 +303,10 @@ mod tests {
 
     #[test]
     fn a_fourier_fit_reproduces_a_band_limited_curve_and_its_derivatives() {
-        let f = |p: f64| 0.3 + 0.2 * (std::f64::consts::TAU * p).cos() - 0.1 * (std::f64::consts::TAU * 3.0 * p).sin();
+        let f = |p: f64| {
+            0.3 + 0.2 * (std::f64::consts::TAU * p).cos()
+                - 0.1 * (std::f64::consts::TAU * 3.0 * p).sin()
+        };
         let v: Vec<f64> = (0..100).map(|i| f(i as f64 / 100.0)).collect();
         let fit = Periodic::fit(&v, 8);
         for p in [0.0, 0.137, 0.5, 0.93] {

@@ -85,16 +85,36 @@ impl Estimator {
         if stiffness {
             let st = &file.controller.stiffness;
             let key = |k: &str| format!("controller.stiffness.{k}");
-            scenario.check_range(&key("k_max_nm_per_rad"), st.k_max_nm_per_rad, 0.0..1e6, "a stiffness (N·m/rad)")?;
+            scenario.check_range(
+                &key("k_max_nm_per_rad"),
+                st.k_max_nm_per_rad,
+                0.0..1e6,
+                "a stiffness (N·m/rad)",
+            )?;
             scenario.check_range(
                 &key("k_min_nm_per_rad"),
                 st.k_min_nm_per_rad,
                 0.0..st.k_max_nm_per_rad + 1e-9,
                 "a stiffness (N·m/rad) no larger than k_max_nm_per_rad",
             )?;
-            scenario.check_range(&key("carry_torque_nm"), st.carry_torque_nm, 1e-6..1e4, "a positive torque (N·m)")?;
-            scenario.check_range(&key("average_s"), st.average_s, 0.0..1e3, "a time constant (s)")?;
-            scenario.check_range(&key("human_filter_s"), st.human_filter_s, 0.0..10.0, "a time constant (s)")?;
+            scenario.check_range(
+                &key("carry_torque_nm"),
+                st.carry_torque_nm,
+                1e-6..1e4,
+                "a positive torque (N·m)",
+            )?;
+            scenario.check_range(
+                &key("average_s"),
+                st.average_s,
+                0.0..1e3,
+                "a time constant (s)",
+            )?;
+            scenario.check_range(
+                &key("human_filter_s"),
+                st.human_filter_s,
+                0.0..10.0,
+                "a time constant (s)",
+            )?;
         }
         Ok(Some(match section.kind {
             Kind::Truth => Estimator::Truth,
@@ -110,9 +130,10 @@ impl Estimator {
                         ),
                     )
                 })?;
-                let net = Mlp::from_json(&text, &path.display().to_string(), &INPUTS).map_err(
-                    |e| scenario.error_at("estimator.weights", format!("estimator.weights: {e}")),
-                )?;
+                let net =
+                    Mlp::from_json(&text, &path.display().to_string(), &INPUTS).map_err(|e| {
+                        scenario.error_at("estimator.weights", format!("estimator.weights: {e}"))
+                    })?;
                 Estimator::Learned(Box::new(net))
             }
         }))
@@ -121,7 +142,9 @@ impl Estimator {
     /// τ̂_h (N·m) from the sensors and the controller's crank speed.
     pub fn estimate(&self, s: &Sensors, speed_radps: f64) -> f64 {
         match self {
-            Estimator::Learned(net) => net.predict(&inputs(s.load_cells_n, s.crank_rad, speed_radps)),
+            Estimator::Learned(net) => {
+                net.predict(&inputs(s.load_cells_n, s.crank_rad, speed_radps))
+            }
             Estimator::Truth => s.true_human_torque_nm.unwrap_or(0.0),
         }
     }

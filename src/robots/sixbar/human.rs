@@ -249,19 +249,66 @@ impl Human {
             let msg = msg.split_once(": ").map_or(msg.as_str(), |(_, m)| m);
             scenario.error_at(key, msg.to_string())
         })?;
-        scenario.check_range("human.effort", section.effort, 0.0..1.0 + 1e-12, "an effort between 0 and 1")?;
+        let effort = |key: &str, v: f64| {
+            if (0.0..=1.0).contains(&v) {
+                Ok(())
+            } else {
+                Err(scenario.error_at(
+                    key,
+                    format!("{key} must be an effort between 0 (relaxed) and 1 (carries the leg), got {v}"),
+                ))
+            }
+        };
+        effort("human.effort", section.effort)?;
         for (i, e) in section.effort_schedule.iter().enumerate() {
-            let key = format!("human.effort_schedule[{i}]");
-            scenario.check_range(&key, e[1], 0.0..1.0 + 1e-12, "an effort between 0 and 1")?;
-            scenario.check_range(&key, e[0], 0.0..1e6, "a time (s)")?;
+            effort(&format!("human.effort_schedule[{i}] (its effort)"), e[1])?;
+            scenario.check_range(
+                &format!("human.effort_schedule[{i}] (its time)"),
+                e[0],
+                0.0..1e6,
+                "a time (s)",
+            )?;
         }
-        scenario.check_range("human.kp_nm_per_rad", section.kp_nm_per_rad, 0.0..1e5, "a stiffness (N·m/rad)")?;
-        scenario.check_range("human.kd_nms_per_rad", section.kd_nms_per_rad, 0.0..1e4, "a damping (N·m·s/rad)")?;
-        scenario.check_range("human.resistive_scale", section.resistive_scale, 0.0..1e3, "a scale")?;
-        scenario.check_range("braces.stiffness_n_per_m", braces.stiffness_n_per_m, 1.0..1e8, "a stiffness (N/m)")?;
-        scenario.check_range("braces.damping_ns_per_m", braces.damping_ns_per_m, 0.0..1e6, "a damping (N·s/m)")?;
-        scenario.check_range("braces.load_cell_noise_n", braces.load_cell_noise_n, 0.0..1e4, "a noise level (N)")?;
-        let specs = [("thigh", &braces.thigh, 3usize), ("shank", &braces.shank, 4)];
+        scenario.check_range(
+            "human.kp_nm_per_rad",
+            section.kp_nm_per_rad,
+            0.0..1e5,
+            "a stiffness (N·m/rad)",
+        )?;
+        scenario.check_range(
+            "human.kd_nms_per_rad",
+            section.kd_nms_per_rad,
+            0.0..1e4,
+            "a damping (N·m·s/rad)",
+        )?;
+        scenario.check_range(
+            "human.resistive_scale",
+            section.resistive_scale,
+            0.0..1e3,
+            "a scale",
+        )?;
+        scenario.check_range(
+            "braces.stiffness_n_per_m",
+            braces.stiffness_n_per_m,
+            1.0..1e8,
+            "a stiffness (N/m)",
+        )?;
+        scenario.check_range(
+            "braces.damping_ns_per_m",
+            braces.damping_ns_per_m,
+            0.0..1e6,
+            "a damping (N·s/m)",
+        )?;
+        scenario.check_range(
+            "braces.load_cell_noise_n",
+            braces.load_cell_noise_n,
+            0.0..1e4,
+            "a noise level (N)",
+        )?;
+        let specs = [
+            ("thigh", &braces.thigh, 3usize),
+            ("shank", &braces.shank, 4),
+        ];
         let mut at = [0.0; 2];
         for (i, (name, spec, robot_link)) in specs.iter().enumerate() {
             let want = ["human_thigh", "human_shank"][i];
@@ -295,8 +342,12 @@ impl Human {
             )?;
             at[i] = spec.at_m;
         }
-        let g = linkage.pose(q0).expect("the setup checked the linkage assembles at the start").g;
-        let human_model = crate::model::urdf::load_str(&leg.urdf(g, at), "human leg (from [subject])")?;
+        let g = linkage
+            .pose(q0)
+            .expect("the setup checked the linkage assembles at the start")
+            .g;
+        let human_model =
+            crate::model::urdf::load_str(&leg.urdf(g, at), "human leg (from [subject])")?;
         let mut model = PlanarModel::combine(&[robot.clone(), human_model])?;
         let idx = |n: &str| model.joint_index(n).expect("written above");
         let joints = [idx("human_hip"), idx("human_knee")];
@@ -305,7 +356,8 @@ impl Human {
             model.link_index("human_shank").expect("written above"),
         ];
         // The pose at q0 with the leg along the links: where the human's brace frames are.
-        let hq = leg_pose(linkage, q0).expect("the setup checked the linkage assembles at the start");
+        let hq =
+            leg_pose(linkage, q0).expect("the setup checked the linkage assembles at the start");
         let k = linkage.kinematics(q0).expect("checked");
         let mut q = vec![0.0; model.ndofs()];
         q[joints[0]] = hq[0];
@@ -313,7 +365,9 @@ impl Human {
         let poses = model.forward_kinematics(&q);
         let mut made = vec![];
         for (i, (name, _, robot_link)) in specs.iter().enumerate() {
-            let hf = model.frame_index(&format!("human_{name}_brace")).expect("written above");
+            let hf = model
+                .frame_index(&format!("human_{name}_brace"))
+                .expect("written above");
             let f = &model.frames[hf];
             let p = poses[f.link].transform_point(f.point_in_link);
             let (o, x) = link_ends(&k, *robot_link);
@@ -327,7 +381,8 @@ impl Human {
             }
             let pose = model.forward_kinematics(&rq)[rl];
             let inv = Pose2::new([0.0, 0.0], -pose.angle);
-            let point = inv.transform_point([p[0] - pose.translation[0], p[1] - pose.translation[1]]);
+            let point =
+                inv.transform_point([p[0] - pose.translation[0], p[1] - pose.translation[1]]);
             model.frames.push(Frame {
                 name: format!("{name}_brace"),
                 link: rl,
@@ -336,7 +391,10 @@ impl Human {
             made.push((hf, model.frames.len() - 1, *robot_link, local, i));
         }
         let reference = match section.reference {
-            Reference::Normative => [Periodic::fit(&gait.thigh, 12), Periodic::fit(&gait.knee, 12)],
+            Reference::Normative => [
+                Periodic::fit(&gait.thigh, 12),
+                Periodic::fit(&gait.knee, 12),
+            ],
             Reference::Linkage => {
                 let n = 360;
                 let path: Vec<[f64; 2]> = (0..n)
@@ -389,12 +447,21 @@ impl Human {
             leg_pose(linkage, q0 + h).expect("checked"),
             leg_pose(linkage, q0 - h).expect("checked"),
         );
-        (q, [w0 * (a[0] - b[0]) / (2.0 * h), w0 * (a[1] - b[1]) / (2.0 * h)])
+        (
+            q,
+            [
+                w0 * (a[0] - b[0]) / (2.0 * h),
+                w0 * (a[1] - b[1]) / (2.0 * h),
+            ],
+        )
     }
 
     /// Applies both braces for this step; their states (thigh, shank).
     pub fn apply_braces(&self, world: &mut World) -> [BushingState; 2] {
-        [self.braces[0].bushing.apply(world), self.braces[1].bushing.apply(world)]
+        [
+            self.braces[0].bushing.apply(world),
+            self.braces[1].bushing.apply(world),
+        ]
     }
 
     /// Each brace's force on the human across its robot link (the load cell's axis: the link's

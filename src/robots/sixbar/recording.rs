@@ -191,7 +191,7 @@ impl Recorder {
                 t.add_plot_series("brace_force_n", "n", "F_sh", "true", style::light(1)),
             ],
             torque: [
-                t.add_plot_series("human_torque_nm", "nm", "human", "true", style::INK),
+                t.add_plot_series("human_torque_nm", "nm", "human", "true", rgb(235, 235, 235)),
                 t.add_plot_series("human_torque_nm", "nm", "human", "estimated", r),
             ],
             stiffness: t.add_plot_series("stiffness_nm_per_rad", "nm_per_rad", "stiffness", "K", b),
@@ -271,7 +271,10 @@ impl Recorder {
             t.push_points(tr.braces, &[b[0][0], b[0][1], b[1][0], b[1][1]]);
             t.push(tr.hip, deg(h.leg[0]));
             t.push(tr.knee, deg(h.leg[1]));
-            for (i, v) in [h.cells[0], h.forces[0], h.cells[1], h.forces[1]].into_iter().enumerate() {
+            for (i, v) in [h.cells[0], h.forces[0], h.cells[1], h.forces[1]]
+                .into_iter()
+                .enumerate()
+            {
                 t.push(tr.forces[i], v);
             }
             t.push(tr.torque[0], h.truth_nm);

@@ -11,10 +11,10 @@ use super::recording::{HumanSample, Recorder, Sample};
 use super::setup::Setup;
 use crate::cosim::noise::Gaussian;
 use crate::cosim::{self, ControlInstant, Flow, JointState, Plant};
-use crate::physics::force::BushingState;
 use crate::error::Result;
 use crate::linkage::transmission_angle;
 use crate::metrics::Metrics;
+use crate::physics::force::BushingState;
 use crate::physics::World;
 use crate::robots::RunOutput;
 use crate::trace::{Trace, TraceSink};
@@ -213,7 +213,8 @@ impl Accumulator {
                 100.0 * (hi - lo) / mean.abs()
             },
         );
-        m.number("peak_abs_t_rob_nm", self.peak_torque);
+        m.number("peak_abs_t_rob_nm", max(&|k| k.torque));
+        m.number("peak_abs_motor_torque_nm", self.peak_torque);
         m.number("thigh_rms_err_deg", rms(&|k| k.thigh_err).to_degrees());
         m.number("thigh_max_err_deg", max(&|k| k.thigh_err).to_degrees());
         m.number("knee_rms_err_deg", rms(&|k| k.knee_err).to_degrees());
@@ -244,8 +245,14 @@ impl Accumulator {
                     rms(&|k| k.human_nm[1] - k.human_nm[0]),
                 );
             }
-            m.number("human_thigh_rms_err_deg", rms(&|k| k.human_err[0]).to_degrees());
-            m.number("human_knee_rms_err_deg", rms(&|k| k.human_err[1]).to_degrees());
+            m.number(
+                "human_thigh_rms_err_deg",
+                rms(&|k| k.human_err[0]).to_degrees(),
+            );
+            m.number(
+                "human_knee_rms_err_deg",
+                rms(&|k| k.human_err[1]).to_degrees(),
+            );
             m.number("max_brace_stretch_mm", 1e3 * self.max_stretch_m);
         }
         m

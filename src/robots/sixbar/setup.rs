@@ -377,7 +377,11 @@ impl Setup {
                 Some(human)
             }
             (None, Some(_), _) | (None, _, Some(_)) => {
-                let key = if file.human.is_some() { "human" } else { "braces" };
+                let key = if file.human.is_some() {
+                    "human"
+                } else {
+                    "braces"
+                };
                 return Err(scenario.error_at(
                     key,
                     format!("[{key}] needs a [subject] to strap in (mass_kg, height_m)"),
@@ -385,7 +389,8 @@ impl Setup {
             }
             (None, None, None) => None,
         };
-        let estimator = super::estimator::Estimator::from_scenario(scenario, &file, human.is_some())?;
+        let estimator =
+            super::estimator::Estimator::from_scenario(scenario, &file, human.is_some())?;
         Ok(Setup {
             file,
             model,

@@ -123,7 +123,10 @@ fn check(file: &str, t: &TrainingSection) -> Result<()> {
         })
     };
     if t.subjects.is_empty() || t.efforts.is_empty() || t.speeds_radps.is_empty() {
-        return bad("subjects", "subjects, efforts and speeds_radps each need at least one value");
+        return bad(
+            "subjects",
+            "subjects, efforts and speeds_radps each need at least one value",
+        );
     }
     if t.efforts.iter().any(|e| !(0.0..=1.0).contains(e)) {
         return bad("efforts", "every effort must be in [0, 1]");
@@ -132,16 +135,25 @@ fn check(file: &str, t: &TrainingSection) -> Result<()> {
         return bad("speeds_radps", "every crank speed must be in (0, 50) rad/s");
     }
     if t.subjects.contains(&t.held_out) {
-        return bad("held_out", "the held-out subject must not be one of the training subjects");
+        return bad(
+            "held_out",
+            "the held-out subject must not be one of the training subjects",
+        );
     }
     if !(t.duration_s > t.skip_s && t.skip_s >= 0.0) {
         return bad("duration_s", "duration_s must exceed skip_s >= 0");
     }
     if t.hidden == 0 || t.batch_size == 0 || t.max_epochs == 0 {
-        return bad("hidden", "hidden, batch_size and max_epochs must be positive");
+        return bad(
+            "hidden",
+            "hidden, batch_size and max_epochs must be positive",
+        );
     }
     if !(t.learning_rate > 0.0 && t.l2 >= 0.0) {
-        return bad("learning_rate", "learning_rate must be positive and l2 non-negative");
+        return bad(
+            "learning_rate",
+            "learning_rate must be positive and l2 non-negative",
+        );
     }
     Ok(())
 }
@@ -174,14 +186,20 @@ pub fn generate(
                 format!("human.effort={e}"),
                 format!("controller.speed_radps={w}"),
                 format!("scenario.duration_s={}", t.duration_s),
-                format!("scenario.seed={}", seed.wrapping_mul(1000).wrapping_add(i as u64)),
+                format!(
+                    "scenario.seed={}",
+                    seed.wrapping_mul(1000).wrapping_add(i as u64)
+                ),
                 "record.enabled=false".to_string(),
             ];
             let sc = Scenario::load(&scenario_path, &overrides)?;
             let setup = super::Setup::new(&sc)?;
             let (_, rows) = setup.collect()?;
             let per_s = 1.0 / setup.file.metrics.sample_period_s;
-            Ok(rows.into_iter().skip((t.skip_s * per_s).round() as usize).collect())
+            Ok(rows
+                .into_iter()
+                .skip((t.skip_s * per_s).round() as usize)
+                .collect())
         })
         .collect();
     let mut out = vec![];
@@ -219,7 +237,10 @@ pub fn train(
     order.shuffle(&mut rng);
     let (n_train, n_val) = (rows.len() * 6 / 10, rows.len() * 2 / 10);
     let train_i = &order[..n_train];
-    let val: Vec<&TrainingRow> = order[n_train..n_train + n_val].iter().map(|&i| &rows[i]).collect();
+    let val: Vec<&TrainingRow> = order[n_train..n_train + n_val]
+        .iter()
+        .map(|&i| &rows[i])
+        .collect();
     let test: Vec<&TrainingRow> = order[n_train + n_val..].iter().map(|&i| &rows[i]).collect();
     let training: Vec<&TrainingRow> = train_i.iter().map(|&i| &rows[i]).collect();
     let mut net = Mlp::new(4, t.hidden, t.seed);
@@ -289,7 +310,10 @@ pub fn command(args: &TrainArgs) -> Result<()> {
     check(&file, &t)?;
     let report_path = args.out.with_file_name(format!(
         "{}_training.json",
-        args.out.file_stem().and_then(|s| s.to_str()).unwrap_or("estimator")
+        args.out
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("estimator")
     ));
     let (out, report_out) = (AtomicFile::new(&args.out)?, AtomicFile::new(&report_path)?);
     let say = |m: &str| {
@@ -306,12 +330,22 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         t.speeds_radps.len()
     ));
     let rows = generate(&args.file, &t, &t.subjects, t.seed)?;
-    say(&format!("train-estimator: {} rows; training 4-{}-1 (Adam, lr {}, L2 {})", rows.len(), t.hidden, t.learning_rate, t.l2));
+    say(&format!(
+        "train-estimator: {} rows; training 4-{}-1 (Adam, lr {}, L2 {})",
+        rows.len(),
+        t.hidden,
+        t.learning_rate,
+        t.l2
+    ));
     let (net, mut report, _) = train(&rows, &t, |m| say(m));
     say("train-estimator: the held-out subject…");
     let held = generate(&args.file, &t, &[t.held_out], t.seed.wrapping_add(7919))?;
     let held: Vec<&TrainingRow> = held.iter().collect();
-    report.held_out = (t.held_out, mse(&net, &held, false), mse(&net, &held, true).sqrt());
+    report.held_out = (
+        t.held_out,
+        mse(&net, &held, false),
+        mse(&net, &held, true).sqrt(),
+    );
     let r = &report;
     say(&format!(
         "train-estimator: best epoch {} of {}; MSE train {:.4}, validation {:.4}, test {:.4} N·m² (paper: about 0.0835); test RMS error against the true human torque {:.3} N·m; held-out subject ({} kg, {} m): MSE {:.4} N·m², RMS error against the truth {:.3} N·m",
@@ -345,6 +379,10 @@ pub fn command(args: &TrainArgs) -> Result<()> {
     rep.push('\n');
     out.write_all(body.as_bytes())?;
     report_out.write_all(rep.as_bytes())?;
-    say(&format!("train-estimator: wrote {} and {}", args.out.display(), report_path.display()));
+    say(&format!(
+        "train-estimator: wrote {} and {}",
+        args.out.display(),
+        report_path.display()
+    ));
     Ok(())
 }

@@ -1,0 +1,387 @@
+//! The six-bar gait trainer, part 2 (issue: a human leg strapped in, stiffness control, a
+//! learned human-torque estimator, the paper's Table 1): passive against active shaped like
+//! Table 1 with its rank-sum p-values, the estimator against the true human torque and against
+//! the controller fed the truth, the transition of Fig. 6, the leg's dynamics against the
+//! engine, the training's reproducibility, and the stiffness schedule's invariants.
+
+mod common;
+
+use proptest::prelude::*;
+use rehabsim::human::anthropometry::Sex;
+use rehabsim::human::leg::Leg;
+use rehabsim::physics::{PhysicsSettings, World};
+use rehabsim::robots::{simulate, RunOutput};
+use rehabsim::scenario::Scenario;
+use std::process::Command;
+use std::sync::OnceLock;
+
+fn run(name: &str, sets: &[&str]) -> RunOutput {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let s = Scenario::load(&common::repo(&format!("scenarios/{name}.toml")), &sets).unwrap();
+    let out = simulate(&s, false).unwrap();
+    assert!(out.incomplete.is_none(), "{name}: {:?}", out.incomplete);
+    out
+}
+
+fn runs() -> &'static [RunOutput; 3] {
+    static R: OnceLock<[RunOutput; 3]> = OnceLock::new();
+    R.get_or_init(|| {
+        [
+            run("sixbar_passive", &[]),
+            run("sixbar_active", &[]),
+            run("sixbar_transition", &[]),
+        ]
+    })
+}
+
+fn get(o: &RunOutput, key: &str) -> f64 {
+    o.metrics
+        .get(key)
+        .unwrap_or_else(|| panic!("{}: no metric {key}", o.scenario))
+}
+
+fn cycles<'a>(o: &'a RunOutput, key: &str) -> &'a [f64] {
+    &o.per_cycle
+        .iter()
+        .find(|(k, _)| k == key)
+        .unwrap_or_else(|| panic!("{}: no per-cycle {key}", o.scenario))
+        .1
+}
+
+#[test]
+fn passive_against_active_is_shaped_like_table_1() {
+    let [passive, active, _] = runs();
+    // Table 1: active / passive peaks 21.44/31.96 = 0.67 (T_rob), 0.19 (F_sh), 0.33 (F_th);
+    // the issue's bounds 0.75, 0.3, 0.5; p < 0.01 for each, on one peak per gait cycle.
+    for (key, bound) in [
+        ("peak_abs_t_rob_nm", 0.75),
+        ("peak_abs_f_sh_n", 0.3),
+        ("peak_abs_f_th_n", 0.5),
+    ] {
+        let ratio = get(active, key) / get(passive, key);
+        assert!(ratio <= bound, "{key}: active/passive {ratio}");
+        let (x, y) = (cycles(passive, key), cycles(active, key));
+        assert!(
+            x.len() >= 6 && y.len() >= 6,
+            "{key}: {} / {} cycles",
+            x.len(),
+            y.len()
+        );
+        let (_, p) = rehabsim::stats::rank_sum(x, y).unwrap();
+        assert!(p < 0.01, "{key}: p = {p}");
+        // The per-cycle peaks are the run's peaks.
+        let peak = x.iter().copied().fold(0.0, f64::max);
+        assert!(
+            (peak - get(passive, key)).abs() <= 1e-9 * peak.max(1.0),
+            "{key}"
+        );
+    }
+    // The passive leg is carried: the robot works harder and the braces carry the leg.
+    assert!(get(passive, "human_torque_rms_nm") > 3.0 * get(active, "human_torque_rms_nm"));
+    assert!(get(passive, "median_abs_f_sh_n") > 3.0 * get(active, "median_abs_f_sh_n"));
+    assert!(get(passive, "median_abs_f_th_n") > 3.0 * get(active, "median_abs_f_th_n"));
+}
+
+#[test]
+fn every_human_scenario_keeps_its_loops_closed_and_reports_its_braces() {
+    for o in runs() {
+        let gap = get(o, "max_loop_gap_mm");
+        assert!(gap <= 0.05, "{}: gap {gap} mm", o.scenario);
+        let stretch = get(o, "max_brace_stretch_mm");
+        // Stiff straps: a few millimetres at most, never zero with a leg in them.
+        assert!(
+            stretch > 0.01 && stretch < 10.0,
+            "{}: {stretch}",
+            o.scenario
+        );
+        // The leg goes where the links go (its angles against normative gait are the links').
+        for (human, link) in [
+            ("human_thigh_rms_err_deg", "thigh_rms_err_deg"),
+            ("human_knee_rms_err_deg", "knee_rms_err_deg"),
+        ] {
+            let (h, l) = (get(o, human), get(o, link));
+            assert!(
+                (h - l).abs() < 0.5,
+                "{}: {human} {h} against {l}",
+                o.scenario
+            );
+        }
+        assert!((get(o, "crank_speed_mean_rad_s") - 2.95).abs() < 0.01);
+    }
+}
+
+#[test]
+fn the_learned_estimator_reads_the_true_human_torque_and_nearly_reaches_its_ceiling() {
+    for (o, name) in runs()
+        .iter()
+        .zip(["sixbar_passive", "sixbar_active", "sixbar_transition"])
+    {
+        let err = get(o, "estimator_rms_err_nm");
+        let human = get(o, "human_torque_rms_nm");
+        assert!(err.is_finite() && err > 0.0, "{name}: {err}");
+        // Within a fifth of the torque it estimates, or a tenth of a newton-metre.
+        assert!(
+            err < (0.2 * human).max(0.1),
+            "{name}: error {err} of {human} N·m"
+        );
+        // The same controller fed the true torque: no estimation error, and the learned one's
+        // behaviour within a few per cent of it.
+        let ceiling = run(name, &["estimator.kind=\"truth\""]);
+        assert_eq!(get(&ceiling, "estimator_rms_err_nm"), 0.0);
+        for key in ["peak_abs_t_rob_nm", "peak_abs_f_sh_n", "peak_abs_f_th_n"] {
+            let (a, b) = (get(o, key), get(&ceiling, key));
+            assert!(
+                (a - b).abs() < 0.05 * b,
+                "{name} {key}: learned {a}, truth {b}"
+            );
+        }
+    }
+    // A subject no training run had (82 kg, 1.77 m; training: 60-95 kg, 1.72-1.79 m).
+    for name in ["sixbar_passive", "sixbar_active"] {
+        let o = run(name, &["subject.mass_kg=82", "subject.height_m=1.77"]);
+        let err = get(&o, "estimator_rms_err_nm");
+        assert!(
+            err < (0.25 * get(&o, "human_torque_rms_nm")).max(0.2),
+            "{name}: {err}"
+        );
+    }
+}
+
+#[test]
+fn the_robot_gives_way_when_the_human_walks_and_carries_the_leg_when_they_relax() {
+    // Fig. 6: active until 10 s, passive until 20 s, active again; a gait cycle is 2.13 s.
+    let o = &runs()[2];
+    let f_sh = cycles(o, "peak_abs_f_sh_n");
+    let t_rob = cycles(o, "peak_abs_t_rob_nm");
+    let period = std::f64::consts::TAU / 2.95;
+    // Whole cycles counted from the first (skipped): cycle c spans [c, c + 1) periods.
+    let within = |c: usize, lo: f64, hi: f64| {
+        let (a, b) = ((c + 1) as f64 * period, (c + 2) as f64 * period);
+        a >= lo + 2.0 && b <= hi
+    };
+    let (mut act, mut pas) = (vec![], vec![]);
+    for c in 0..f_sh.len() {
+        if within(c, 0.0, 10.0) || within(c, 20.0, 30.0) {
+            act.push((f_sh[c], t_rob[c]));
+        } else if within(c, 10.0, 20.0) {
+            pas.push((f_sh[c], t_rob[c]));
+        }
+    }
+    assert!(act.len() >= 4 && pas.len() >= 2, "{act:?} {pas:?}");
+    let max = |v: &[(f64, f64)], i: usize| {
+        v.iter()
+            .map(|x| if i == 0 { x.0 } else { x.1 })
+            .fold(0.0, f64::max)
+    };
+    let min = |v: &[(f64, f64)], i: usize| {
+        v.iter()
+            .map(|x| if i == 0 { x.0 } else { x.1 })
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(min(&pas, 0) > 3.0 * max(&act, 0), "F_sh: {act:?} {pas:?}");
+    assert!(min(&pas, 1) > 1.5 * max(&act, 1), "T_rob: {act:?} {pas:?}");
+}
+
+#[test]
+fn the_leg_follows_its_inverse_dynamics_in_the_engine() {
+    // The human leg alone, hanging from its hip, driven by its own inverse dynamics along a
+    // swing: the engine must follow the trajectory the torques were computed for.
+    let leg = Leg::of_subject(75.0, 1.75, Sex::Male, ("m", "h")).unwrap();
+    let model = rehabsim::model::urdf::load_str(&leg.urdf([0.0, 0.0], [0.2, 0.2]), "leg").unwrap();
+    let dt = 1e-3;
+    let settings = PhysicsSettings {
+        dt_s: dt,
+        solver_iterations: 8,
+        ..PhysicsSettings::default()
+    };
+    let mut w = World::new(&model, &settings).unwrap();
+    let (hip, knee) = (
+        model.joint_index("human_hip").unwrap(),
+        model.joint_index("human_knee").unwrap(),
+    );
+    let traj = |t: f64| {
+        let s = std::f64::consts::TAU * 0.47;
+        (
+            [0.3 * (s * t).sin(), 0.5 - 0.5 * (s * t).cos()],
+            [0.3 * s * (s * t).cos(), 0.5 * s * (s * t).sin()],
+            [-0.3 * s * s * (s * t).sin(), 0.5 * s * s * (s * t).cos()],
+        )
+    };
+    let (q0, qd0, _) = traj(0.0);
+    let mut q = vec![0.0; 2];
+    let mut qd = vec![0.0; 2];
+    (q[hip], q[knee], qd[hip], qd[knee]) = (q0[0], q0[1], qd0[0], qd0[1]);
+    w.set_state(&q, &qd).unwrap();
+    let mut worst = 0.0f64;
+    for step in 0..2000 {
+        let t = step as f64 * dt;
+        // The torque for the middle of the step.
+        let (q, qd, qdd) = traj(t + 0.5 * dt);
+        let tau = leg.inverse_dynamics(q, qd, qdd, 9.81);
+        w.apply_joint_effort(hip, tau[0]);
+        w.apply_joint_effort(knee, tau[1]);
+        w.step();
+        let mut now = vec![0.0; 2];
+        w.joint_positions(&mut now);
+        let (want, _, _) = traj(t + dt);
+        worst = worst
+            .max((now[hip] - want[0]).abs())
+            .max((now[knee] - want[1]).abs());
+    }
+    // Open loop for 2 s (almost a whole stride): within half a degree.
+    assert!(worst.to_degrees() < 0.5, "{} deg", worst.to_degrees());
+    // Without the torques the leg falls away from the trajectory: the check can fail.
+    let mut w = World::new(&model, &settings).unwrap();
+    w.set_state(&q, &qd).unwrap();
+    for _ in 0..2000 {
+        w.step();
+    }
+    let mut now = vec![0.0; 2];
+    w.joint_positions(&mut now);
+    let (want, _, _) = traj(2.0);
+    assert!(
+        (now[hip] - want[0])
+            .abs()
+            .max((now[knee] - want[1]).abs())
+            .to_degrees()
+            > 5.0
+    );
+}
+
+fn train(dir: &std::path::Path, seed: u64) -> (String, serde_json::Value) {
+    let file = dir.join(format!("training_{seed}.toml"));
+    std::fs::write(
+        &file,
+        format!(
+            "[training]\nscenario = \"{}\"\nsubjects = [{{ mass_kg = 75.0, height_m = 1.75 }}]\nheld_out = {{ mass_kg = 80.0, height_m = 1.76 }}\nefforts = [0.0, 1.0]\nspeeds_radps = [2.95]\nduration_s = 4.0\nskip_s = 1.0\nseed = {seed}\nhidden = 32\nlearning_rate = 0.001\nl2 = 0.0001\nbatch_size = 64\nmax_epochs = 6\npatience = 3\n",
+            common::repo("scenarios/sixbar_collect.toml").display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join(format!("weights_{seed}.json"));
+    let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
+        .arg("train-estimator")
+        .arg(&file)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("epoch    1: train MSE") && stderr.contains("validation MSE"),
+        "{stderr}"
+    );
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join(format!("weights_{seed}_training.json"))).unwrap(),
+    )
+    .unwrap();
+    (std::fs::read_to_string(&out).unwrap(), report)
+}
+
+#[test]
+fn the_same_seed_trains_the_same_weights_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, report) = train(dir.path(), 1);
+    std::fs::rename(
+        dir.path().join("weights_1.json"),
+        dir.path().join("first.json"),
+    )
+    .unwrap();
+    let (b, _) = train(dir.path(), 1);
+    assert_eq!(a, b, "same seed, same data, same weights");
+    let (c, _) = train(dir.path(), 2);
+    assert_ne!(a, c, "another seed, other weights");
+    // The report: data size, the 60/20/20 split, epochs, the three MSEs, the normalisation.
+    let d = &report["data"];
+    let n = d["rows"].as_u64().unwrap();
+    assert_eq!(n, 2 * 300, "2 runs of 3 s after the skip at 100 Hz");
+    assert_eq!(d["train"].as_u64().unwrap(), n * 6 / 10);
+    assert_eq!(d["validation"].as_u64().unwrap(), n * 2 / 10);
+    for k in ["train", "validation", "test"] {
+        assert!(report["mse_nm2"][k].as_f64().unwrap().is_finite(), "{k}");
+    }
+    assert!(report["epochs"].as_u64().unwrap() <= 6);
+    assert_eq!(
+        report["input_normalisation"]["mean"]
+            .as_array()
+            .unwrap()
+            .len(),
+        4
+    );
+    assert!(report["held_out"]["rms_err_vs_truth_nm"]
+        .as_f64()
+        .unwrap()
+        .is_finite());
+    // A run reads the weights back bit for bit.
+    let net = rehabsim::robots::sixbar::estimator::load(&dir.path().join("first.json")).unwrap();
+    let again = serde_json::to_string_pretty(&{
+        let mut v = net.to_json(&rehabsim::robots::sixbar::estimator::INPUTS);
+        v["training"] = serde_json::from_str::<serde_json::Value>(&a).unwrap()["training"].clone();
+        v
+    })
+    .unwrap();
+    assert_eq!(again + "\n", a);
+}
+
+#[test]
+fn the_committed_estimator_is_what_its_training_report_says() {
+    let report: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(common::repo("assets/sixbar_estimator_training.json")).unwrap(),
+    )
+    .unwrap();
+    let net =
+        rehabsim::robots::sixbar::estimator::load(&common::repo("assets/sixbar_estimator.json"))
+            .unwrap();
+    let mean = report["input_normalisation"]["mean"].as_array().unwrap();
+    for (a, b) in net.input_mean.iter().zip(mean) {
+        assert_eq!(*a, b.as_f64().unwrap());
+    }
+    // The paper's figure is 0.0835 N·m² on its recordings; here on the simulation's.
+    let test = report["mse_nm2"]["test"].as_f64().unwrap();
+    assert!(test > 0.0 && test < 0.2, "{test}");
+}
+
+fn stiffness_controller() -> rehabsim::robots::sixbar::controller::Controller {
+    use rehabsim::robots::sixbar::setup::ControllerSection;
+    let cfg: ControllerSection = toml::from_str(
+        "mode = \"stiffness\"\nperiod_s = 0.002\nkd_nms_per_rad = 20.0\n[stiffness]\nk_max_nm_per_rad = 400.0\nk_min_nm_per_rad = 20.0\ncarry_torque_nm = 1.5\n",
+    )
+    .unwrap();
+    let model = rehabsim::model::urdf::load_file(&common::repo("urdf/sixbar.urdf")).unwrap();
+    let linkage = rehabsim::robots::sixbar::model::Linkage::from_model(&model, 9.81).unwrap();
+    rehabsim::robots::sixbar::controller::Controller::new(&cfg, linkage, 0.0, 0.0, 0.005)
+        .with_estimator(Some(rehabsim::robots::sixbar::estimator::Estimator::Truth))
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Whatever the human torque does, the stiffness stays in [K_min, K_max], the assistance in
+    /// [0, 1], and a human who leans harder on the robot never lowers the assistance.
+    #[test]
+    fn the_stiffness_schedule_stays_in_its_band(
+        torques in proptest::collection::vec(-50.0f64..50.0, 1..200),
+        crank in proptest::collection::vec(-0.1f64..0.1, 200),
+    ) {
+        use rehabsim::cosim::Controller as _;
+        use rehabsim::robots::sixbar::controller::Sensors;
+        let mut c = stiffness_controller();
+        let mut harder = stiffness_controller();
+        for (i, t) in torques.iter().enumerate() {
+            let s = |tau: f64| Sensors {
+                t_s: i as f64 * 0.002,
+                crank_rad: crank[i] + 2.95 * i as f64 * 0.002,
+                load_cells_n: [0.0; 2],
+                true_human_torque_nm: Some(tau),
+            };
+            let a = c.update(&s(*t));
+            let b = harder.update(&s(2.0 * t));
+            let [k, assist] = a.stiffness;
+            prop_assert!((20.0..=400.0).contains(&k), "{k}");
+            prop_assert!((0.0..=1.0).contains(&assist), "{assist}");
+            prop_assert!(b.stiffness[1] >= assist - 1e-12);
+            prop_assert!(a.torque_nm.is_finite());
+        }
+    }
+}
