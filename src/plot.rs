@@ -1,4 +1,4 @@
-//! PNG plots of sweeps (plotters, bitmap backend). Text is drawn with DejaVu Sans, shipped in
+//! PNG plots of sweeps and of training curves (plotters, bitmap backend). Text is drawn with DejaVu Sans, shipped in
 //! `assets/` (see `assets/DejaVuSans.LICENSE`), so that plots need no system fonts.
 
 use crate::error::{Error, Result};
@@ -117,6 +117,89 @@ pub fn line_plot(
                 pts.iter()
                     .map(|&(a, b)| Circle::new((a, b), 4, BLUE.filled())),
             )
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    })
+}
+
+/// Curves over epochs (Fig. 4's training and validation loss): each `(name, values)` against
+/// 1, 2, …, on a logarithmic y axis, with the paper's figure as a dashed line where there is one.
+pub fn epoch_curves(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    curves: &[(&str, &[f64])],
+    reference: Option<(&str, f64)>,
+) -> Result<()> {
+    let n = curves.iter().map(|c| c.1.len()).max().unwrap_or(0).max(2);
+    let positive = curves
+        .iter()
+        .flat_map(|c| c.1.iter().copied())
+        .chain(reference.map(|r| r.1))
+        .filter(|v| v.is_finite() && *v > 0.0);
+    let (lo, hi) = positive.fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = if lo.is_finite() {
+        (lo / 1.5, hi * 1.5)
+    } else {
+        (1e-3, 1.0)
+    };
+    let colours = [
+        RGBColor(0, 114, 178),
+        RGBColor(230, 159, 0),
+        RGBColor(0, 158, 115),
+    ];
+    write_png(path, |p| {
+        let root = BitMapBackend::new(p, (800, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(1.0..n as f64, (lo..hi).log_scale())
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("epoch")
+            .y_desc(y_label)
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| crate::metrics::fmt(*y))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, (name, v)) in curves.iter().enumerate() {
+            let c = colours[i % colours.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    v.iter()
+                        .enumerate()
+                        .filter(|(_, y)| **y > 0.0)
+                        .map(|(k, y)| ((k + 1) as f64, *y)),
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(*name)
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        if let Some((name, r)) = reference {
+            let red = RGBColor(213, 94, 0);
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(1.0, r), (n as f64, r)],
+                    8,
+                    6,
+                    red.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(format!("{name}: {}", crate::metrics::fmt(r)))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], red.stroke_width(2)));
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
             .map_err(|e| e.to_string())?;
         root.present().map_err(|e| e.to_string())
     })

@@ -83,6 +83,19 @@ fn passive_against_active_is_shaped_like_table_1() {
 }
 
 #[test]
+fn a_walker_who_insists_on_the_normative_gait_fights_the_linkage() {
+    // The linkage misses normative gait by up to 5.7 deg; a walking human tracking normative
+    // gait instead of the trainer's path loads the braces as much as a relaxed leg does, so
+    // Table 1's shape needs a subject who walks with the trainer (the scenarios' default).
+    let [passive, ..] = runs();
+    let fighting = run("sixbar_active", &["human.reference=\"normative\""]);
+    for key in ["peak_abs_f_sh_n", "peak_abs_t_rob_nm"] {
+        let ratio = get(&fighting, key) / get(passive, key);
+        assert!(ratio > 0.8, "{key}: {ratio}");
+    }
+}
+
+#[test]
 fn every_human_scenario_keeps_its_loops_closed_and_reports_its_braces() {
     for o in runs() {
         let gap = get(o, "max_loop_gap_mm");

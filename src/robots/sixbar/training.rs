@@ -377,12 +377,33 @@ pub fn command(args: &TrainArgs) -> Result<()> {
     });
     let mut rep = serde_json::to_string_pretty(&summary).expect("JSON of numbers");
     rep.push('\n');
+    let png = report_path.with_extension("png");
+    crate::plot::epoch_curves(
+        &png,
+        "Human-torque estimator: training and validation loss (Fig. 4)",
+        "MSE on tau_motor - tau_r (N·m²)",
+        &[
+            (
+                &format!(
+                    "training ({:.4} at the best epoch, {})",
+                    r.mse_nm2[0], r.epochs[1]
+                ),
+                &r.training_curve_nm2,
+            ),
+            (
+                &format!("validation ({:.4}; test {:.4})", r.mse_nm2[1], r.mse_nm2[2]),
+                &r.validation_curve_nm2,
+            ),
+        ],
+        Some(("paper, training MSE", 0.0835)),
+    )?;
     out.write_all(body.as_bytes())?;
     report_out.write_all(rep.as_bytes())?;
     say(&format!(
-        "train-estimator: wrote {} and {}",
+        "train-estimator: wrote {}, {} and {}",
         args.out.display(),
-        report_path.display()
+        report_path.display(),
+        png.display()
     ));
     Ok(())
 }
