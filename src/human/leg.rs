@@ -169,15 +169,19 @@ impl Periodic {
         Periodic { a0, ab }
     }
 
-    /// Value, d/dphase and d²/dphase² at `phase` (fraction of the cycle).
+    /// Value, d/dphase and d²/dphase² at `phase` (fraction of the cycle). The harmonics'
+    /// sines and cosines come from the first by the angle-addition recurrence (one `sin_cos`
+    /// per call: this runs every physics step).
     pub fn at(&self, phase: f64) -> [f64; 3] {
         let mut out = [self.a0, 0.0, 0.0];
+        let (s1, c1) = (std::f64::consts::TAU * phase).sin_cos();
+        let (mut s, mut c) = (s1, c1);
         for (k, &(a, b)) in self.ab.iter().enumerate() {
             let w = std::f64::consts::TAU * (k + 1) as f64;
-            let (s, c) = (w * phase).sin_cos();
             out[0] += a * c + b * s;
             out[1] += w * (-a * s + b * c);
             out[2] -= w * w * (a * c + b * s);
+            (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
         }
         out
     }
