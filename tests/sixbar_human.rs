@@ -398,3 +398,79 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn the_same_seed_gives_the_same_run_and_another_seed_other_load_cell_noise() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = |name: &str, seed: u64| {
+        let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
+            .current_dir(dir.path())
+            .arg("run")
+            .arg(common::repo("scenarios/sixbar_transition.toml"))
+            .args(["--set", "scenario.duration_s=4", "--set"])
+            .arg(format!("scenario.seed={seed}"))
+            .args(["--no-rrd", "--csv", name])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(dir.path().join(name)).unwrap()
+    };
+    let (a, b, c) = (csv("a.csv", 1), csv("b.csv", 1), csv("c.csv", 2));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+}
+
+#[test]
+fn a_bad_training_file_is_an_error_naming_the_key_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(common::repo("scenarios/sixbar_training.toml"))
+        .unwrap()
+        .replace(
+            "scenario = \"sixbar_collect.toml\"",
+            &format!(
+                "scenario = \"{}\"",
+                common::repo("scenarios/sixbar_collect.toml").display()
+            ),
+        );
+    for (what, text, expect) in [
+        (
+            "effort",
+            good.replace("efforts = [0.0, 0.25", "efforts = [1.5, 0.25"),
+            "training.efforts",
+        ),
+        (
+            "held-out",
+            good.replace(
+                "held_out = { mass_kg = 82.0, height_m = 1.77 }",
+                "held_out = { mass_kg = 75.0, height_m = 1.75 }",
+            ),
+            "training.held_out",
+        ),
+        (
+            "unknown key",
+            good.replace("patience =", "patients ="),
+            "patients",
+        ),
+    ] {
+        assert_ne!(text, good, "{what}: the edit applies");
+        let file = cfg.path().join(format!("{}.toml", what.replace(' ', "_")));
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.path().join("w.json");
+        let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
+            .arg("train-estimator")
+            .arg(&file)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && stderr.contains(expect),
+            "{what}: {stderr}"
+        );
+        assert!(!stderr.contains("panicked"), "{what}: {stderr}");
+        let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+        assert!(left.is_empty(), "{what}: {left:?}");
+    }
+}
