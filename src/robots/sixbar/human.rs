@@ -342,6 +342,21 @@ impl Human {
             )?;
             at[i] = spec.at_m;
         }
+        // The leg is read off the linkage at every crank angle (its reference, the braces'
+        // virtual work): the linkage must turn fully.
+        if let Some(i) = (0..360).find(|&i| {
+            linkage
+                .kinematics(std::f64::consts::TAU * i as f64 / 360.0)
+                .is_none()
+        }) {
+            return Err(scenario.error_at(
+                "subject",
+                format!(
+                    "a leg strapped into {} needs a linkage whose crank turns fully; it does not assemble {i} deg of crank past heel strike",
+                    robot.source
+                ),
+            ));
+        }
         let g = linkage
             .pose(q0)
             .expect("the setup checked the linkage assembles at the start")
