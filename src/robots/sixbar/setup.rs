@@ -116,7 +116,7 @@ impl Default for StiffnessSection {
         StiffnessSection {
             k_max_nm_per_rad: 400.0,
             k_min_nm_per_rad: 20.0,
-            carry_torque_nm: 6.0,
+            carry_torque_nm: 1.5,
             average_s: 1.0,
             human_filter_s: 0.02,
             human_feedforward: true,
