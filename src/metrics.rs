@@ -178,14 +178,43 @@ pub fn describe(key: &str) -> (String, String) {
         })
         .unwrap_or((name, String::new()));
     let abs_err = stem.contains("abs_err");
-    let mut words: Vec<String> = stem
-        .split('_')
-        .filter(|w| !w.is_empty())
+    // The six-bar paper's symbols, two words of a key: F_sh, F_th (the braces), T_rob.
+    const SYMBOLS: [(&str, &str, &str); 3] = [
+        ("f", "sh", "F_sh"),
+        ("f", "th", "F_th"),
+        ("t", "rob", "T_rob"),
+    ];
+    let parts: Vec<&str> = stem.split('_').filter(|w| !w.is_empty()).collect();
+    let mut words: Vec<String> = vec![];
+    let mut i = 0;
+    while i < parts.len() {
+        let symbol = parts.get(i + 1).and_then(|next| {
+            SYMBOLS
+                .iter()
+                .find(|(a, b, _)| *a == parts[i] && b == next)
+                .map(|(_, _, s)| s.to_string())
+        });
+        if let Some(sym) = symbol {
+            // "|·| F_sh" reads as "|F_sh|".
+            if words.last().is_some_and(|w| w == "abs") {
+                words.pop();
+                words.push(format!("|{sym}|"));
+            } else {
+                words.push(sym);
+            }
+            i += 2;
+        } else {
+            words.push(parts[i].to_string());
+            i += 1;
+        }
+    }
+    let mut words: Vec<String> = words
+        .into_iter()
         .map(|w| {
             WORDS
                 .iter()
                 .find(|(a, _)| *a == w)
-                .map_or(w.to_string(), |(_, b)| b.to_string())
+                .map_or(w, |(_, b)| b.to_string())
         })
         .collect();
     if abs_err {
@@ -239,6 +268,10 @@ mod describe_tests {
             "elevator tracking RMS (mm)"
         );
         assert_eq!(label("classification"), "classification");
+        assert_eq!(label("peak_abs_f_sh_n"), "peak |F_sh| (N)");
+        assert_eq!(label("median_abs_f_th_n"), "median |F_th| (N)");
+        assert_eq!(label("peak_abs_t_rob_nm"), "peak |T_rob| (N·m)");
+        assert_eq!(label("human.effort"), "human: effort");
         assert_eq!(
             label("peak_motor_torque_nm.pulley1"),
             "peak motor torque, pulley1 (N·m)"
