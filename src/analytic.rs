@@ -38,9 +38,9 @@ pub trait AnalyticModel {
 pub enum Quantity {
     /// M(q)[i, j].
     Mass(usize, usize),
-    /// c(q, q̇)[i] (the printed C′ times q̇).
+    /// `c(q, q̇)[i]` (the printed C′ times q̇).
     Coriolis(usize),
-    /// g(q)[i].
+    /// `g(q)[i]`.
     Gravity(usize),
 }
 

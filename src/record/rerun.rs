@@ -92,7 +92,7 @@ fn background_priority() {
 
 impl RrdWriter {
     /// Opens `<path>.partial` for application `app_id`. The stream is opened on the worker
-    /// thread, at background priority (see [`background_priority`]), so that Rerun's own
+    /// thread, at background priority (see `background_priority`), so that Rerun's own
     /// encoding and writing threads inherit that priority.
     pub fn create(path: &Path, app_id: &str) -> Result<Self> {
         let file = AtomicFile::new(path)?;

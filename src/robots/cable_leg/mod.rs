@@ -8,7 +8,7 @@
 //! - [`setup`]: model assembly from URDF and scenario, and every check ([`Setup`]).
 //! - [`run`]: the plant on the shared co-simulation loop: sensors (encoders, and torque meters
 //!   that read the engine's motion), cables, the body's torques.
-//! - [`reference`]: the passive reference of an active-assistive run.
+//! - [`reference`](mod@reference): the passive reference of an active-assistive run.
 //! - [`metrics`], [`recording`]: what a run reports and what its recording shows.
 //! - [`validate`]: the analytic model against the physics.
 //!
@@ -25,7 +25,7 @@
 //! Appendix B needs the cable torques of a passive run. An active-assistive scenario runs itself
 //! in passive mode too (same model, controller and seed, nothing recorded), on a second thread
 //! in lockstep, streaming τ_d(k) = B f of every control step to the patient (see
-//! [`reference`]).
+//! [`reference`](mod@reference)).
 
 pub mod config;
 pub mod controller;
