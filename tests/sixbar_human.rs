@@ -474,3 +474,53 @@ fn a_bad_training_file_is_an_error_naming_the_key_and_writes_nothing() {
         assert!(left.is_empty(), "{what}: {left:?}");
     }
 }
+
+#[test]
+fn robot_and_leg_swinging_unpowered_keep_their_energy() {
+    // The linkage and the strapped-in leg, no motor, no damping anywhere (braces undamped, no
+    // resistive torques), let go from rest at 70 % of the cycle: kinetic + gravitational +
+    // the braces' elastic energy is conserved, up to the loops' solver and the step (1 ms).
+    let sets: Vec<String> = [
+        "controller.mode=\"constant_torque\"",
+        "controller.torque_nm=0",
+        "braces.damping_ns_per_m=0",
+        "human.resistive_scale=0",
+        "initial.gait_pct=70",
+        "physics.dt_s=0.001",
+        "controller.period_s=0.001",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let sc = Scenario::load(&common::repo("scenarios/sixbar_passive.toml"), &sets).unwrap();
+    let setup = rehabsim::robots::sixbar::Setup::new(&sc).unwrap();
+    let human = setup.human.as_ref().unwrap();
+    let mut w = World::new(&setup.model, &setup.file.physics.settings()).unwrap();
+    let (q, qd) = setup.initial_state();
+    w.set_state(&q, &qd).unwrap();
+    let energy = |w: &World| {
+        let braces: f64 = human
+            .braces
+            .iter()
+            .map(|b| b.bushing.energy_j(&b.bushing.state(w)))
+            .sum();
+        w.kinetic_energy() + w.gravity_potential_energy() + braces
+    };
+    let e0 = energy(&w);
+    let (mut lo, mut hi, mut peak_ke) = (e0, e0, 0.0f64);
+    for _ in 0..1500 {
+        human.apply_braces(&mut w);
+        w.step();
+        let e = energy(&w);
+        (lo, hi) = (lo.min(e), hi.max(e));
+        peak_ke = peak_ke.max(w.kinetic_energy());
+    }
+    // It swings (4.65 J of motion at its fastest), and at the scenarios' 6 solver iterations
+    // the books balance to 0.010 J (0.2 %; 0.003 J at 20 iterations, 0.022 J at 4).
+    assert!(peak_ke > 0.5, "{peak_ke} J");
+    assert!(
+        (hi - lo) < 0.005 * peak_ke,
+        "drift {} J of {peak_ke} J",
+        hi - lo
+    );
+}
