@@ -2,6 +2,7 @@
 //! `assets/` (see `assets/DejaVuSans.LICENSE`), so that plots need no system fonts.
 
 use crate::error::{Error, Result};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
@@ -38,6 +39,40 @@ fn write_png(
         path: path.to_path_buf(),
         message,
     })
+}
+
+/// The paper's figure as a dashed horizontal line across `x`, with its legend entry.
+fn reference_line<'a, DB: DrawingBackend + 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+    x: (f64, f64),
+    r: f64,
+    label: String,
+) -> std::result::Result<(), String> {
+    let red = RGBColor(213, 94, 0);
+    chart
+        .draw_series(DashedLineSeries::new(
+            [(x.0, r), (x.1, r)],
+            8,
+            6,
+            red.stroke_width(2),
+        ))
+        .map_err(|e| e.to_string())?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], red.stroke_width(2)));
+    Ok(())
+}
+
+/// The legend of the labelled series, boxed on a translucent white.
+fn legend<'a, DB: DrawingBackend + 'a, Y: Ranged<ValueType = f64>>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+) -> std::result::Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(|e| e.to_string())
 }
 
 /// A line plot of `y` against the swept values `x` (labels kept as given), with the paper's
@@ -93,24 +128,13 @@ pub fn line_plot(
             .draw_series(LineSeries::new(pts.iter().copied(), BLUE.stroke_width(2)))
             .map_err(|e| e.to_string())?;
         if let Some(r) = reference {
-            let red = RGBColor(213, 94, 0);
-            chart
-                .draw_series(DashedLineSeries::new(
-                    [(x0, r), (x1, r)],
-                    8,
-                    6,
-                    red.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(format!("paper: {}", crate::metrics::fmt(r)))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], red.stroke_width(2)));
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|e| e.to_string())?;
+            reference_line(
+                &mut chart,
+                (x0, x1),
+                r,
+                format!("paper: {}", crate::metrics::fmt(r)),
+            )?;
+            legend(&mut chart)?;
         }
         chart
             .draw_series(
@@ -182,25 +206,10 @@ pub fn epoch_curves(
                 .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
         }
         if let Some((name, r)) = reference {
-            let red = RGBColor(213, 94, 0);
-            chart
-                .draw_series(DashedLineSeries::new(
-                    [(1.0, r), (n as f64, r)],
-                    8,
-                    6,
-                    red.stroke_width(2),
-                ))
-                .map_err(|e| e.to_string())?
-                .label(format!("{name}: {}", crate::metrics::fmt(r)))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], red.stroke_width(2)));
+            let label = format!("{name}: {}", crate::metrics::fmt(r));
+            reference_line(&mut chart, (1.0, n as f64), r, label)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(|e| e.to_string())?;
+        legend(&mut chart)?;
         root.present().map_err(|e| e.to_string())
     })
 }

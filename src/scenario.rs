@@ -83,6 +83,14 @@ impl Default for RecordSection {
     }
 }
 
+/// `[model]` of a robot whose whole model is its URDF.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ModelSection {
+    /// The URDF file, relative to the scenario.
+    pub urdf: String,
+}
+
 #[derive(Deserialize)]
 struct Head {
     scenario: Meta,

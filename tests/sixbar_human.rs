@@ -261,6 +261,22 @@ fn the_leg_follows_its_inverse_dynamics_in_the_engine() {
     );
 }
 
+/// `rehabsim train-estimator FILE --out OUT`: its output and standard error.
+fn train_estimator(
+    file: &std::path::Path,
+    out: &std::path::Path,
+) -> (std::process::Output, String) {
+    let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
+        .arg("train-estimator")
+        .arg(file)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr).to_string();
+    (o, stderr)
+}
+
 fn train(dir: &std::path::Path, seed: u64) -> (String, serde_json::Value) {
     let file = dir.join(format!("training_{seed}.toml"));
     std::fs::write(
@@ -272,14 +288,7 @@ fn train(dir: &std::path::Path, seed: u64) -> (String, serde_json::Value) {
     )
     .unwrap();
     let out = dir.join(format!("weights_{seed}.json"));
-    let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
-        .arg("train-estimator")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    let stderr = String::from_utf8_lossy(&o.stderr);
+    let (o, stderr) = train_estimator(&file, &out);
     assert!(o.status.success(), "{stderr}");
     assert!(
         stderr.contains("epoch    1: train MSE") && stderr.contains("validation MSE"),
@@ -347,8 +356,11 @@ fn the_committed_estimator_is_what_its_training_report_says() {
         rehabsim::robots::sixbar::estimator::load(&common::repo("assets/sixbar_estimator.json"))
             .unwrap();
     let mean = report["input_normalisation"]["mean"].as_array().unwrap();
+    // The report's numbers are decimal text for people (serde_json reads them back to the
+    // last bit or one off); the weights file's bits are the exact ones.
     for (a, b) in net.input_mean.iter().zip(mean) {
-        assert_eq!(*a, b.as_f64().unwrap());
+        let b = b.as_f64().unwrap();
+        assert!((a - b).abs() <= 2.0 * f64::EPSILON * a.abs(), "{a} {b}");
     }
     // The paper's figure is 0.0835 N·m² on its recordings; here on the simulation's.
     let test = report["mse_nm2"]["test"].as_f64().unwrap();
@@ -456,15 +468,7 @@ fn a_bad_training_file_is_an_error_naming_the_key_and_writes_nothing() {
         assert_ne!(text, good, "{what}: the edit applies");
         let file = cfg.path().join(format!("{}.toml", what.replace(' ', "_")));
         std::fs::write(&file, &text).unwrap();
-        let out = dir.path().join("w.json");
-        let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
-            .arg("train-estimator")
-            .arg(&file)
-            .arg("--out")
-            .arg(&out)
-            .output()
-            .unwrap();
-        let stderr = String::from_utf8_lossy(&o.stderr);
+        let (o, stderr) = train_estimator(&file, &dir.path().join("w.json"));
         assert!(
             !o.status.success() && stderr.contains(expect),
             "{what}: {stderr}"

@@ -55,13 +55,7 @@ crate::scenario_file! {
     }
 }
 
-/// `[model]`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModelSection {
-    /// URDF file, relative to the scenario.
-    pub urdf: String,
-}
+pub use crate::scenario::ModelSection;
 
 /// How θ̇_d and θ̈_d are formed.
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]

@@ -10,6 +10,7 @@
 
 use super::geometry::{angle_from_vertical, on_link, Kinematics, P2};
 use super::model::Linkage;
+use super::setup::SixbarFile;
 use super::synthesis::Gait;
 use crate::error::Result;
 use crate::human::anthropometry::Sex;
@@ -180,10 +181,13 @@ pub struct Human {
     pub braces: [Brace; 2],
     /// Load-cell noise, N.
     pub noise_n: f64,
+
     /// The human's hip and knee joints in the combined model.
     pub joints: [usize; 2],
     /// The human's thigh and shank links.
     pub links: [usize; 2],
+    /// The leg's joint positions and rates at the start, along the links.
+    pub initial: ([f64; 2], [f64; 2]),
 }
 
 /// The two pins a robot link's local frame is measured from (thigh G→H, shank H→K), with
@@ -207,28 +211,44 @@ fn to_local(p: P2, o: P2, x: P2) -> P2 {
 /// The human's hip and knee flexion (rad) for the linkage at crank coordinate `q`: the leg
 /// lies along the thigh and shank links.
 pub fn leg_pose(linkage: &Linkage, q: f64) -> Option<[f64; 2]> {
-    let p = linkage.pose(q)?;
-    let t = angle_from_vertical(p.g, p.h);
-    let s = angle_from_vertical(p.h, p.k);
-    Some([t, t - s])
+    Some(leg_joints(&linkage.pose(q)?))
+}
+
+/// The leg's joint coordinates along the links of `pose`: hip flexion, and the knee as thigh
+/// minus shank angle from vertical, not wrapped (a joint coordinate, unlike
+/// [`super::geometry::Design::leg_angles`]' knee in (−π, π]).
+fn leg_joints(pose: &super::geometry::Pose) -> [f64; 2] {
+    let t = angle_from_vertical(pose.g, pose.h);
+    [t, t - angle_from_vertical(pose.h, pose.k)]
+}
+
+/// The rates of the leg along the links (rad/s) with the crank turning at `w` in the pose
+/// `k`: a direction v from vertical turns at (v × v′)/|v|² per radian of crank.
+fn leg_rates(k: &Kinematics, w: f64) -> [f64; 2] {
+    let turn = |p: P2, q: P2, dp: P2, dq: P2| {
+        let (v, dv) = ([q[0] - p[0], q[1] - p[1]], [dq[0] - dp[0], dq[1] - dp[1]]);
+        (v[0] * dv[1] - v[1] * dv[0]) / (v[0] * v[0] + v[1] * v[1])
+    };
+    let thigh = turn(k.x.g, k.x.h, k.dx.g, k.dx.h);
+    let shank = turn(k.x.h, k.x.k, k.dx.h, k.dx.k);
+    [w * thigh, w * (thigh - shank)]
 }
 
 impl Human {
-    /// Resolves the human: writes the subject's leg URDF with its hip at G, combines it with
-    /// the linkage's `robot` model, and adds each brace's robot-side frame where the human's
-    /// brace frame is with the leg along the links at crank coordinate `q0`. Returns the
-    /// combined model.
-    #[allow(clippy::too_many_arguments)]
+    /// Resolves the human of `file` (its `[subject]`, `[human]`, `[braces]`): writes the
+    /// subject's leg URDF with its hip at G, combines it with the linkage's `robot` model, and
+    /// adds each brace's robot-side frame where the human's brace frame is with the leg along
+    /// the links at the start (`[initial]`). Returns the combined model.
     pub fn resolve(
         scenario: &Scenario,
         robot: &PlanarModel,
         linkage: &Linkage,
-        subject: &SubjectSection,
-        section: &HumanSection,
-        braces: &BracesSection,
+        file: &SixbarFile,
         gait: &Gait,
-        q0: f64,
     ) -> Result<(Human, PlanarModel)> {
+        let subject = file.subject.clone().unwrap_or_default();
+        let section = &file.human.clone().unwrap_or_default();
+        let braces = &file.braces.clone().unwrap_or_default();
         let sex = match subject.sex {
             SexKey::Male => Sex::Male,
             SexKey::Female => Sex::Female,
@@ -357,53 +377,65 @@ impl Human {
                 ),
             ));
         }
-        let g = linkage
-            .pose(q0)
-            .expect("the setup checked the linkage assembles at the start")
-            .g;
+        let q0 = std::f64::consts::TAU * file.initial.gait_pct / 100.0;
+        let (Some(p0), Some(k0), Some(jp)) = (
+            linkage.pose(q0),
+            linkage.kinematics(q0),
+            linkage.joint_positions(q0),
+        ) else {
+            return Err(scenario.error_at(
+                "initial.gait_pct",
+                format!(
+                    "the linkage does not assemble at initial.gait_pct = {}",
+                    file.initial.gait_pct
+                ),
+            ));
+        };
         let human_model =
-            crate::model::urdf::load_str(&leg.urdf(g, at), "human leg (from [subject])")?;
+            crate::model::urdf::load_str(&leg.urdf(p0.g, at), "human leg (from [subject])")?;
         let mut model = PlanarModel::combine(&[robot.clone(), human_model])?;
-        let idx = |n: &str| model.joint_index(n).expect("written above");
-        let joints = [idx("human_hip"), idx("human_knee")];
-        let links = [
-            model.link_index("human_thigh").expect("written above"),
-            model.link_index("human_shank").expect("written above"),
+        let named = |i: Option<usize>| i.expect("the leg's URDF written above names it");
+        let joints = [
+            named(model.joint_index("human_hip")),
+            named(model.joint_index("human_knee")),
         ];
-        // The pose at q0 with the leg along the links: where the human's brace frames are.
-        let hq =
-            leg_pose(linkage, q0).expect("the setup checked the linkage assembles at the start");
-        let k = linkage.kinematics(q0).expect("checked");
+        let links = [
+            named(model.link_index("human_thigh")),
+            named(model.link_index("human_shank")),
+        ];
+        // The start, robot and leg along its links: where the human's brace frames are, and
+        // where the robot's go.
+        let (hq, hqd) = (
+            leg_joints(&p0),
+            leg_rates(&k0, file.initial.crank_speed_radps),
+        );
         let mut q = vec![0.0; model.ndofs()];
-        q[joints[0]] = hq[0];
-        q[joints[1]] = hq[1];
+        for (kk, &j) in linkage.index.joints.iter().enumerate() {
+            q[j] = jp[kk];
+        }
+        (q[joints[0]], q[joints[1]]) = (hq[0], hq[1]);
         let poses = model.forward_kinematics(&q);
         let mut made = vec![];
-        for (i, (name, _, robot_link)) in specs.iter().enumerate() {
-            let hf = model
-                .frame_index(&format!("human_{name}_brace"))
-                .expect("written above");
+        for (name, _, robot_link) in &specs {
+            let hf = named(model.frame_index(&format!("human_{name}_brace")));
             let f = &model.frames[hf];
             let p = poses[f.link].transform_point(f.point_in_link);
-            let (o, x) = link_ends(&k, *robot_link);
-            let local = to_local(p, o[0], x[0]);
-            // The robot-side frame in its link's URDF frame, from the link's pose at q0.
+            let (o, x) = link_ends(&k0, *robot_link);
             let rl = linkage.index.links[*robot_link];
-            let mut rq = vec![0.0; model.ndofs()];
-            let jp = linkage.joint_positions(q0).expect("checked");
-            for (kk, &j) in linkage.index.joints.iter().enumerate() {
-                rq[j] = jp[kk];
-            }
-            let pose = model.forward_kinematics(&rq)[rl];
-            let inv = Pose2::new([0.0, 0.0], -pose.angle);
-            let point =
-                inv.transform_point([p[0] - pose.translation[0], p[1] - pose.translation[1]]);
+            let pose = poses[rl];
+            let point = Pose2::new([0.0, 0.0], -pose.angle)
+                .transform_point([p[0] - pose.translation[0], p[1] - pose.translation[1]]);
             model.frames.push(Frame {
                 name: format!("{name}_brace"),
                 link: rl,
                 point_in_link: point,
             });
-            made.push((hf, model.frames.len() - 1, *robot_link, local, i));
+            made.push((
+                hf,
+                model.frames.len() - 1,
+                *robot_link,
+                to_local(p, o[0], x[0]),
+            ));
         }
         let reference = match section.reference {
             Reference::Normative => [
@@ -412,10 +444,10 @@ impl Human {
             ],
             Reference::Linkage => {
                 let n = 360;
+                // Every sample assembles: the full turn was checked above at these angles.
                 let path: Vec<[f64; 2]> = (0..n)
-                    .map(|i| leg_pose(linkage, std::f64::consts::TAU * i as f64 / n as f64))
-                    .collect::<Option<_>>()
-                    .expect("the setup checked the linkage assembles over the cycle");
+                    .filter_map(|i| leg_pose(linkage, std::f64::consts::TAU * i as f64 / n as f64))
+                    .collect();
                 let (t, k): (Vec<f64>, Vec<f64>) = path.iter().map(|p| (p[0], p[1])).unzip();
                 [Periodic::fit(&t, 24), Periodic::fit(&k, 24)]
             }
@@ -428,7 +460,7 @@ impl Human {
             resistive: ResistiveParams::paper().scaled(section.resistive_scale),
             g_mps2: linkage.g_mps2,
         };
-        let brace = |(hf, rf, robot_link, local, _): (usize, usize, usize, P2, usize)| Brace {
+        let brace = |(hf, rf, robot_link, local): (usize, usize, usize, P2)| Brace {
             bushing: Bushing {
                 a: hf,
                 b: rf,
@@ -449,26 +481,9 @@ impl Human {
             noise_n: braces.load_cell_noise_n,
             joints,
             links,
+            initial: (hq, hqd),
         };
         Ok((human, model))
-    }
-
-    /// The leg's initial joint state, along the links at crank coordinate `q0` turning at
-    /// `w0` (rates by central differences of the position analysis).
-    pub fn initial_state(&self, linkage: &Linkage, q0: f64, w0: f64) -> ([f64; 2], [f64; 2]) {
-        let q = leg_pose(linkage, q0).expect("checked");
-        let h = 1e-6;
-        let (a, b) = (
-            leg_pose(linkage, q0 + h).expect("checked"),
-            leg_pose(linkage, q0 - h).expect("checked"),
-        );
-        (
-            q,
-            [
-                w0 * (a[0] - b[0]) / (2.0 * h),
-                w0 * (a[1] - b[1]) / (2.0 * h),
-            ],
-        )
     }
 
     /// Applies both braces for this step; their states (thigh, shank).

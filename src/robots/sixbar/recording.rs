@@ -5,7 +5,7 @@
 //! applied, the model's T_rob), both loop-closure gaps and both transmission angles.
 
 use super::controller::Command;
-use super::run::Pins;
+use super::geometry::Pose;
 use super::setup::Setup;
 use crate::trace::style::{self, rgb};
 use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, StaticStrips, Trace, TrackId};
@@ -14,7 +14,7 @@ use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, StaticStrips, T
 pub(super) struct Sample<'a> {
     pub t: f64,
     pub step: i64,
-    pub pins: Pins,
+    pub pins: Pose,
     pub crank: f64,
     pub speed: f64,
     pub thigh: f64,
@@ -286,94 +286,85 @@ impl Recorder {
     }
 }
 
+/// The views: the linkage beside the leg's angles and the crank's plots; with a human, the
+/// brace forces, the human torque and the controller's stiffness join them.
 fn layout(human: bool) -> Layout {
-    if human {
-        return human_layout();
-    }
-    Layout::Horizontal(
-        vec![
-            Layout::spatial("Six-bar linkage, normative leg in grey", "/sixbar", &[]),
-            Layout::Vertical(vec![
-                Layout::time_series(
-                    "Thigh angle from vertical: link GH and normative (deg)",
-                    "/plots/thigh_deg",
-                ),
-                Layout::time_series(
-                    "Knee flexion: link HEK and normative (deg)",
-                    "/plots/knee_deg",
-                ),
-                Layout::Tabs(vec![
-                    Layout::time_series(
-                        "Transmission angles at C and H; the synthesis kept them in 30-150 (deg)",
-                        "/plots/transmission_deg",
-                    ),
-                    Layout::time_series("Gait phase from the crank (%)", "/plots/gait_pct"),
-                ]),
-            ]),
-            Layout::Vertical(vec![
-                Layout::time_series(
-                    "Crank speed and reference (rad/s)",
-                    "/plots/crank_speed_radps",
-                ),
-                Layout::time_series(
-                    "Crank torque: applied, asked, model T_rob (N·m)",
-                    "/plots/crank_torque_nm",
-                ),
-                Layout::time_series("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm"),
-            ]),
-        ],
-        vec![0.36, 0.34, 0.30],
-    )
-}
-
-fn human_layout() -> Layout {
-    Layout::Horizontal(
-        vec![
-            Layout::spatial(
-                "Six-bar with the human leg strapped in (brown), braces purple, normative leg grey",
-                "/sixbar",
-                &[],
-            ),
-            Layout::Vertical(vec![
-                Layout::time_series(
-                    "Thigh angle from vertical: link GH, human, normative (deg)",
-                    "/plots/thigh_deg",
-                ),
-                Layout::time_series(
-                    "Knee flexion: link HEK, human, normative (deg)",
-                    "/plots/knee_deg",
-                ),
-                Layout::time_series(
-                    "Brace forces across the links: load cell and true (N)",
-                    "/plots/brace_force_n",
-                ),
-            ]),
-            Layout::Vertical(vec![
-                Layout::time_series(
+    let ts = Layout::time_series;
+    let who = if human { ", human" } else { "" };
+    let speed = ts(
+        "Crank speed and reference (rad/s)",
+        "/plots/crank_speed_radps",
+    );
+    let gaps = ts("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm");
+    let transmission = ts(
+        "Transmission angles at C and H; the synthesis kept them in 30-150 (deg)",
+        "/plots/transmission_deg",
+    );
+    let phase = ts("Gait phase from the crank (%)", "/plots/gait_pct");
+    let mut left = vec![
+        ts(
+            &format!("Thigh angle from vertical: link GH{who}, normative (deg)"),
+            "/plots/thigh_deg",
+        ),
+        ts(
+            &format!("Knee flexion: link HEK{who}, normative (deg)"),
+            "/plots/knee_deg",
+        ),
+    ];
+    let (spatial, right, widths) = if human {
+        left.push(ts(
+            "Brace forces across the links: load cell and true (N)",
+            "/plots/brace_force_n",
+        ));
+        (
+            "Six-bar with the human leg strapped in (brown), braces purple, normative leg grey",
+            vec![
+                ts(
                     "Crank torque: applied (T_rob), asked, empty-robot model (N·m)",
                     "/plots/crank_torque_nm",
                 ),
-                Layout::time_series(
+                ts(
                     "Human torque at the crank: true and estimated (N·m)",
                     "/plots/human_torque_nm",
                 ),
                 Layout::Tabs(vec![
-                    Layout::time_series(
+                    ts(
                         "Assistance a and the human's effort (0-1)",
                         "/plots/assistance",
                     ),
-                    Layout::time_series(
+                    ts(
                         "Stiffness on the crank error (N·m/rad)",
                         "/plots/stiffness_nm_per_rad",
                     ),
-                    Layout::time_series(
-                        "Crank speed and reference (rad/s)",
-                        "/plots/crank_speed_radps",
-                    ),
-                    Layout::time_series("Loop-closure gaps at C and E (mm)", "/plots/loop_gap_mm"),
+                    speed,
+                    gaps,
+                    transmission,
+                    phase,
                 ]),
-            ]),
+            ],
+            vec![0.34, 0.33, 0.33],
+        )
+    } else {
+        left.push(Layout::Tabs(vec![transmission, phase]));
+        (
+            "Six-bar linkage, normative leg in grey",
+            vec![
+                speed,
+                ts(
+                    "Crank torque: applied, asked, model T_rob (N·m)",
+                    "/plots/crank_torque_nm",
+                ),
+                gaps,
+            ],
+            vec![0.36, 0.34, 0.30],
+        )
+    };
+    Layout::Horizontal(
+        vec![
+            Layout::spatial(spatial, "/sixbar", &[]),
+            Layout::Vertical(left),
+            Layout::Vertical(right),
         ],
-        vec![0.34, 0.33, 0.33],
+        widths,
     )
 }

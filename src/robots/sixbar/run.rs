@@ -5,7 +5,7 @@
 
 use super::controller::{Command, Controller, Sensors};
 use super::estimator::Estimator;
-use super::geometry::{angle_from_vertical, P2};
+use super::geometry::{Design, Pose};
 use super::human::Human;
 use super::recording::{HumanSample, Recorder, Sample};
 use super::setup::Setup;
@@ -19,27 +19,6 @@ use crate::physics::World;
 use crate::robots::RunOutput;
 use crate::trace::{Trace, TraceSink};
 use std::f64::consts::TAU;
-
-/// The engine's pins at an instant (m).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Pins {
-    /// A, B, G (fixed), D, C (coupler's), E (coupler's), H, K.
-    pub a: P2,
-    /// Rocker pivot.
-    pub b: P2,
-    /// Hip.
-    pub g: P2,
-    /// Crank pin.
-    pub d: P2,
-    /// Coupler–rocker pin (on the coupler).
-    pub c: P2,
-    /// Coupler–shank pin (on the coupler).
-    pub e: P2,
-    /// Knee.
-    pub h: P2,
-    /// Ankle.
-    pub k: P2,
-}
 
 /// Where the pins are in the model: link origins (A, B, G, D, H) and frames (C, E, K).
 pub(super) struct PinFrames {
@@ -57,10 +36,10 @@ impl PinFrames {
             frames: [f("coupler_C"), f("coupler_E"), f("ankle")],
         }
     }
-    pub(super) fn read(&self, w: &World) -> Pins {
+    pub(super) fn read(&self, w: &World) -> Pose {
         let o = self.links.map(|i| w.link_pose(i).translation);
         let p = self.frames.map(|i| w.frame_position(i));
-        Pins {
+        Pose {
             a: o[0],
             b: o[1],
             g: o[2],
@@ -71,16 +50,6 @@ impl PinFrames {
             k: p[2],
         }
     }
-}
-
-/// The thigh's angle from vertical and the knee's flexion, rad, from the pins.
-pub fn leg_angles(p: &Pins) -> (f64, f64) {
-    let t = angle_from_vertical(p.g, p.h);
-    let s = angle_from_vertical(p.h, p.k);
-    (
-        t,
-        (t - s + std::f64::consts::PI).rem_euclid(TAU) - std::f64::consts::PI,
-    )
 }
 
 /// One control instant's figures, kept for the steady-state window.
@@ -310,14 +279,13 @@ impl Plant for SixbarPlant<'_> {
         let mut load_cells_n = [0.0; 2];
         let mut truth = None;
         if let Some(h) = &mut self.human {
-            let k = self
-                .setup
-                .linkage
-                .kinematics(q)
-                .expect("the engine's linkage is assembled");
             h.braces = h.human.braces.each_ref().map(|b| b.bushing.state(world));
-            h.forces = h.human.load_cell_forces(&h.braces, &k);
-            h.truth_nm = h.human.torque_at_crank(&h.braces, &k);
+            // The setup checked that the linkage assembles over the turn; were the engine's
+            // crank ever where it does not, the last directions would stand.
+            if let Some(k) = self.setup.linkage.kinematics(q) {
+                h.forces = h.human.load_cell_forces(&h.braces, &k);
+                h.truth_nm = h.human.torque_at_crank(&h.braces, &k);
+            }
             let noise = h.human.noise_n;
             h.cells = h.forces.map(|f| h.noise.add(f, noise));
             h.leg = h.human.joints.map(|j| state.q[j]);
@@ -344,7 +312,7 @@ impl Plant for SixbarPlant<'_> {
         let peak = self.setup.file.motor.peak_torque_nm;
         self.applied_nm = cmd.torque_nm.clamp(-peak, peak);
         let p = self.pins.read(world);
-        let (thigh, knee) = leg_angles(&p);
+        let (thigh, knee) = Design::leg_angles(&p);
         let q = state.q[self.crank];
         let (t_ref, k_ref) = self.setup.gait.at(q / TAU);
         let mu = [

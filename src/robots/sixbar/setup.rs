@@ -46,13 +46,7 @@ crate::scenario_file! {
     }
 }
 
-/// `[model]`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ModelSection {
-    /// The linkage's URDF (as `synth-sixbar` writes it), relative to the scenario.
-    pub urdf: String,
-}
+pub use crate::scenario::ModelSection;
 
 /// `[motor]`: the crank motor at A, a torque source.
 #[derive(Clone, Debug, Deserialize)]
@@ -362,17 +356,9 @@ impl Setup {
             })?;
         let gait = Gait::normative();
         let human = match (&file.subject, &file.human, &file.braces) {
-            (Some(subject), h, b) => {
-                let (human, combined) = super::human::Human::resolve(
-                    scenario,
-                    &model,
-                    &linkage,
-                    subject,
-                    &h.clone().unwrap_or_default(),
-                    &b.clone().unwrap_or_default(),
-                    &gait,
-                    q0,
-                )?;
+            (Some(_), _, _) => {
+                let (human, combined) =
+                    super::human::Human::resolve(scenario, &model, &linkage, &file, &gait)?;
                 model = combined;
                 Some(human)
             }
@@ -417,7 +403,7 @@ impl Setup {
             fqd[j] = qd[k];
         }
         if let Some(h) = &self.human {
-            let (hq, hqd) = h.initial_state(l, q0, w0);
+            let (hq, hqd) = h.initial;
             for i in 0..2 {
                 fq[h.joints[i]] = hq[i];
                 fqd[h.joints[i]] = hqd[i];
