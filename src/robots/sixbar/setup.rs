@@ -231,6 +231,8 @@ pub struct Setup {
     pub human: Option<super::human::Human>,
     /// The human-torque estimator, if the controller uses one.
     pub estimator: Option<super::estimator::Estimator>,
+    /// Every joint's start, positions and rates.
+    initial: (Vec<f64>, Vec<f64>),
 }
 
 /// The largest loop gap the initial pose may leave (m).
@@ -377,6 +379,22 @@ impl Setup {
         };
         let estimator =
             super::estimator::Estimator::from_scenario(scenario, &file, human.is_some())?;
+        let initial = initial(
+            &model,
+            &linkage,
+            human.as_ref(),
+            q0,
+            file.initial.crank_speed_radps,
+        )
+        .ok_or_else(|| {
+            scenario.error_at(
+                "initial.gait_pct",
+                format!(
+                    "the linkage's rates are not defined at initial.gait_pct = {}",
+                    file.initial.gait_pct
+                ),
+            )
+        })?;
         Ok(Setup {
             file,
             model,
@@ -385,30 +403,40 @@ impl Setup {
             gait,
             human,
             estimator,
+            initial,
         })
     }
 
     /// The initial joint state from the position analysis (every joint, the model's order).
     pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
-        let l = &self.linkage;
-        let q0 = std::f64::consts::TAU * self.file.initial.gait_pct / 100.0;
-        let w0 = self.file.initial.crank_speed_radps;
-        let (q, qd) = (
-            l.joint_positions(q0).expect("checked"),
-            l.joint_velocities(q0, w0).expect("checked"),
-        );
-        let (mut fq, mut fqd) = (vec![0.0; self.model.ndofs()], vec![0.0; self.model.ndofs()]);
-        for (k, &j) in l.index.joints.iter().enumerate() {
-            fq[j] = q[k];
-            fqd[j] = qd[k];
-        }
-        if let Some(h) = &self.human {
-            let (hq, hqd) = h.initial;
-            for i in 0..2 {
-                fq[h.joints[i]] = hq[i];
-                fqd[h.joints[i]] = hqd[i];
-            }
-        }
-        (fq, fqd)
+        self.initial.clone()
     }
+}
+
+/// Every joint's start (the model's order): the linkage's from the position analysis at
+/// crank coordinate `q0` turning at `w0`, the strapped-in leg's along its links.
+fn initial(
+    model: &PlanarModel,
+    linkage: &Linkage,
+    human: Option<&super::human::Human>,
+    q0: f64,
+    w0: f64,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let (q, qd) = (
+        linkage.joint_positions(q0)?,
+        linkage.joint_velocities(q0, w0)?,
+    );
+    let (mut fq, mut fqd) = (vec![0.0; model.ndofs()], vec![0.0; model.ndofs()]);
+    for (k, &j) in linkage.index.joints.iter().enumerate() {
+        fq[j] = q[k];
+        fqd[j] = qd[k];
+    }
+    if let Some(h) = human {
+        let (hq, hqd) = h.initial;
+        for i in 0..2 {
+            fq[h.joints[i]] = hq[i];
+            fqd[h.joints[i]] = hqd[i];
+        }
+    }
+    Some((fq, fqd))
 }
