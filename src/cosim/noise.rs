@@ -1,4 +1,4 @@
-//! Seeded random streams and sensor delays.
+//! Seeded random streams, sensor delays and the sensors' first-order low-pass.
 //!
 //! Every random draw of a run comes from the scenario's seed, on a stream of its own (sensor
 //! noise, the patient, the model estimate, ...), so that the same scenario and seed give
@@ -73,6 +73,17 @@ impl<T: Clone> Delay<T> {
         self.line.push_back(value.clone());
         // The line holds `delay + 1` samples here, so there is always one to take.
         self.line.pop_front().unwrap_or(value)
+    }
+}
+
+/// The weight of a new sample in a first-order low-pass of time constant `tau_s` sampled every
+/// `dt_s` (y ← y + w·(x − y), w = dt/(τ + dt), the backward-Euler discretisation); 1 (no
+/// filtering) for τ = 0.
+pub fn low_pass_weight(dt_s: f64, tau_s: f64) -> f64 {
+    if tau_s > 0.0 {
+        dt_s / (tau_s + dt_s)
+    } else {
+        1.0
     }
 }
 

@@ -364,8 +364,10 @@ impl crate::cosim::Controller for Controller {
         // Optional first-order low-pass of the estimate (its time constant against the meters'
         // noise, which (18) passes straight into the torques).
         if let (Some(prev), true) = (self.filtered_tau_hat, self.settings.estimate_filter_s > 0.0) {
-            let a =
-                self.settings.period_s / (self.settings.period_s + self.settings.estimate_filter_s);
+            let a = crate::cosim::noise::low_pass_weight(
+                self.settings.period_s,
+                self.settings.estimate_filter_s,
+            );
             tau_hat = [
                 prev[0] + a * (tau_hat[0] - prev[0]),
                 prev[1] + a * (tau_hat[1] - prev[1]),

@@ -10,6 +10,7 @@ use super::estimator::Estimator;
 use super::model::Linkage;
 use super::setup::{ControllerSection, Mode};
 use crate::cosim;
+use crate::cosim::noise::low_pass_weight as blend;
 
 /// What the controller reads.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,16 +94,6 @@ impl Controller {
     pub fn with_estimator(mut self, estimator: Option<Estimator>) -> Self {
         self.estimator = estimator;
         self
-    }
-}
-
-/// The weight of a new sample in a first-order low-pass of time constant `tau` sampled every
-/// `dt`.
-fn blend(dt: f64, tau: f64) -> f64 {
-    if tau > 0.0 {
-        dt / (tau + dt)
-    } else {
-        1.0
     }
 }
 

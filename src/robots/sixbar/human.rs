@@ -171,9 +171,7 @@ pub struct Brace {
 /// The human in the six-bar, resolved.
 #[derive(Clone, Debug)]
 pub struct Human {
-    /// The subject's leg.
-    pub leg: Leg,
-    /// The walking human's torques.
+    /// The walking human's torques (with the subject's leg, `walker.leg`).
     pub walker: Walker,
     /// What the file says the human does.
     pub section: HumanSection,
@@ -453,7 +451,7 @@ impl Human {
             }
         };
         let walker = Walker {
-            leg: leg.clone(),
+            leg,
             reference,
             kp_nm_per_rad: section.kp_nm_per_rad,
             kd_nms_per_rad: section.kd_nms_per_rad,
@@ -474,7 +472,6 @@ impl Human {
             local,
         };
         let human = Human {
-            leg,
             walker,
             section: section.clone(),
             braces: [brace(made[0]), brace(made[1])],

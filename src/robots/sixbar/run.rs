@@ -375,7 +375,7 @@ impl Plant for SixbarPlant<'_> {
                         human: self.human.as_ref().map(|h| HumanSample {
                             hip: world.link_pose(h.human.links[0]).translation,
                             knee: world.link_pose(h.human.links[1]).translation,
-                            ankle_m: h.human.leg.shank.length_m,
+                            ankle_m: h.human.walker.leg.shank.length_m,
                             shank_angle: world.link_pose(h.human.links[1]).angle,
                             leg: h.leg,
                             cells: h.cells,

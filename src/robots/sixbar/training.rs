@@ -231,7 +231,7 @@ pub fn train(
     rows: &[TrainingRow],
     t: &TrainingSection,
     mut progress: impl FnMut(&str),
-) -> (Mlp, Report, Vec<usize>) {
+) -> (Mlp, Report) {
     let mut rng = ChaCha8Rng::seed_from_u64(t.seed);
     let mut order: Vec<usize> = (0..rows.len()).collect();
     order.shuffle(&mut rng);
@@ -290,7 +290,7 @@ pub fn train(
         validation_curve_nm2: vc,
         training_curve_nm2: tc,
     };
-    (net, report, order[n_train + n_val..].to_vec())
+    (net, report)
 }
 
 /// `train-estimator`: generates the data, trains, evaluates on the held-out subject, writes
@@ -337,7 +337,7 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         t.learning_rate,
         t.l2
     ));
-    let (net, mut report, _) = train(&rows, &t, |m| say(m));
+    let (net, mut report) = train(&rows, &t, |m| say(m));
     say("train-estimator: the held-out subject…");
     let held = generate(&args.file, &t, &[t.held_out], t.seed.wrapping_add(7919))?;
     let held: Vec<&TrainingRow> = held.iter().collect();
