@@ -214,6 +214,88 @@ pub fn epoch_curves(
     })
 }
 
+/// Curves `y(x)`, each `(name, points)`, on one pair of axes with a legend, and labelled vertical
+/// dashed marks at `marks` (label, x); with `x_reversed` the x axis runs from its largest value
+/// on the left to its smallest on the right (a joint angle falling as a stretch goes on).
+pub fn xy_curves(
+    path: &Path,
+    title: &str,
+    (x_label, y_label): (&str, &str),
+    curves: &[(String, Vec<(f64, f64)>)],
+    x_reversed: bool,
+    marks: &[(String, f64)],
+) -> Result<()> {
+    // Reversed: plot −x, and label the ticks with x.
+    let s = if x_reversed { -1.0 } else { 1.0 };
+    let finite = |p: &&(f64, f64)| p.0.is_finite() && p.1.is_finite();
+    let all = || curves.iter().flat_map(|c| c.1.iter().filter(finite));
+    let (x0, x1) = bounds(all().map(|p| s * p.0));
+    let (y0, y1) = bounds(all().map(|p| p.1));
+    let colours = [
+        RGBColor(0, 114, 178),
+        RGBColor(230, 159, 0),
+        RGBColor(0, 158, 115),
+        RGBColor(204, 121, 167),
+        RGBColor(86, 180, 233),
+        RGBColor(213, 94, 0),
+    ];
+    write_png(path, |p| {
+        let root = BitMapBackend::new(p, (900, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_label_formatter(&|x| crate::metrics::fmt((s * x * 1e6).round() / 1e6))
+            .y_label_formatter(&|y| crate::metrics::fmt((y * 1e6).round() / 1e6))
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        for (i, (name, pts)) in curves.iter().enumerate() {
+            let c = colours[i % colours.len()];
+            chart
+                .draw_series(LineSeries::new(
+                    pts.iter().filter(finite).map(|&(x, y)| (s * x, y)),
+                    c.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], c.stroke_width(2)));
+        }
+        let grey = RGBColor(90, 90, 90);
+        for (label, x) in marks {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(s * x, y0), (s * x, y1)],
+                    8,
+                    6,
+                    grey.stroke_width(2),
+                ))
+                .map_err(|e| e.to_string())?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 20, y)], grey.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    })
+}
+
 /// A heat map of `z[i][j]` over swept values `x[i]` (columns) and `y[j]` (rows), each cell
 /// labelled with its value, with a colour bar; where the paper gives the metric's figure
 /// (`reference`, lower is better), the cells within it are outlined and the title says so.

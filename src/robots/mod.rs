@@ -10,6 +10,7 @@
 pub mod cable_leg;
 pub mod romres;
 pub mod sixbar;
+pub mod stretch_test;
 
 use crate::error::Result;
 use crate::metrics::Metrics;
@@ -186,7 +187,12 @@ pub fn published(reference: &std::collections::BTreeMap<String, f64>) -> Vec<(St
 }
 
 /// Every robot this build knows: one line per robot.
-pub static REGISTRY: &[&dyn Robot] = &[&cable_leg::ROBOT, &romres::ROBOT, &sixbar::ROBOT];
+pub static REGISTRY: &[&dyn Robot] = &[
+    &cable_leg::ROBOT,
+    &romres::ROBOT,
+    &sixbar::ROBOT,
+    &stretch_test::ROBOT,
+];
 
 /// Robots a program using rehabsim as a library added to the registry ([`register`]).
 static ADDED: std::sync::RwLock<Vec<&'static dyn Robot>> = std::sync::RwLock::new(Vec::new());
