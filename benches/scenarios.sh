@@ -18,6 +18,8 @@ echo "| scenario | command | simulated | wall, least / median of $runs | real-ti
 echo "|---|---|---|---|---|---|---|"
 for file in scenarios/*.toml; do
   name="$(basename "$file" .toml)"
+  # A file without a [scenario] (the six-bar's training grid) is not a run.
+  grep -q '^\[scenario\]' "$file" || continue
   case "$name" in
     sweep_*) continue ;;
     validate_*) cmd=validate ;;
