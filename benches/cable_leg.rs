@@ -18,6 +18,12 @@
 //! And `sweep_<n>_runs/jobs_1` and `jobs_2`: the runs of the bundled gains sweep on one thread and
 //! on two.
 //!
+//! And the patient model's share of a run's time (`patient_model/<scenario>/with_patient` and
+//! `without_patient`): each `patient_stretch_test*` scenario run as bundled and with its
+//! `[patient]` taken away (the same limb, motor and protocol, nothing resisting), and, printed
+//! first, the least of 15 interleaved runs of the two and of the patient model alone stepped
+//! through the run's steps, and the share that takes of the run with it.
+//!
 //! `benches/scenarios.sh` adds what a user sees from the command line: each bundled scenario's
 //! process wall time, real-time factor, `.rrd` size and peak memory.
 
@@ -35,14 +41,19 @@ fn scenario(name: &str, overrides: &[&str]) -> Scenario {
     Scenario::load(&path(&format!("scenarios/{name}.toml")), &o).expect("scenario")
 }
 
-/// The bundled scenario files (not the sweep files) whose names pass `keep`, sorted by name.
+/// The bundled scenario files (not the sweep files, nor the files without a `[scenario]`, such
+/// as the six-bar's training grid) whose names pass `keep`, sorted by name.
 fn bundled(keep: impl Fn(&str) -> bool) -> Vec<(String, Scenario)> {
     let mut names: Vec<String> = std::fs::read_dir(path("scenarios"))
         .expect("scenarios folder")
         .filter_map(|e| {
             let p = e.ok()?.path();
             let stem = p.file_stem()?.to_str()?.to_string();
-            (p.extension()? == "toml" && !stem.starts_with("sweep_")).then_some(stem)
+            let text = std::fs::read_to_string(&p).ok()?;
+            let run = text
+                .lines()
+                .any(|l| l.trim_start().starts_with("[scenario]"));
+            (p.extension()? == "toml" && !stem.starts_with("sweep_") && run).then_some(stem)
         })
         .filter(|n| keep(n))
         .collect();
@@ -171,5 +182,65 @@ fn benches(c: &mut Criterion) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-criterion_group!(all, benches);
+/// The patient model's share of a stretch test's run: the same run with and without its
+/// `[patient]` (the prepared setup's patient taken away), in interleaved pairs so that the
+/// slow spells of a shared machine fall on both alike; the least of each.
+fn patient_model(c: &mut Criterion) {
+    use rehabsim::robots::stretch_test::Setup as StretchSetup;
+    for (name, s) in bundled(|n| n.starts_with("patient_stretch_test")) {
+        let with = StretchSetup::new(&s).expect("setup");
+        let mut without = with.clone();
+        without.patient = None;
+        let time = |setup: &StretchSetup| {
+            let t = std::time::Instant::now();
+            setup.run(false, None).expect("runs");
+            t.elapsed().as_secs_f64()
+        };
+        // The model alone, stepped through the run's steps on the profile's angles.
+        let alone = || {
+            let model = with.patient.as_ref().expect("a [patient]");
+            let (p, dt) = (&with.protocol, with.schedule.dt_s);
+            let t = std::time::Instant::now();
+            let mut state = model.start(1, &[p.desired(0.0).0], dt);
+            for k in 0..with.schedule.total_steps {
+                let (q, v, _) = p.desired(k as f64 * dt);
+                let input = rehabsim::human::patient::JointInput {
+                    angle_rad: q,
+                    rate_radps: v,
+                    voluntary_nm: 0.0,
+                };
+                model.step(&mut state, k as f64 * dt, dt, &[input]);
+            }
+            std::hint::black_box(&state.out);
+            t.elapsed().as_secs_f64()
+        };
+        let (mut least_with, mut least_without, mut least_alone) =
+            (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+        for _ in 0..15 {
+            least_with = least_with.min(time(&with));
+            least_without = least_without.min(time(&without));
+            least_alone = least_alone.min(alone());
+        }
+        eprintln!(
+            "{name}: least of 15 interleaved runs, {:.1} ms with its [patient], {:.1} ms without ({:+.1} %); the patient model alone through the run's {} steps {:.2} ms, {:.1} % of the run with it",
+            1e3 * least_with,
+            1e3 * least_without,
+            100.0 * (least_with / least_without - 1.0),
+            with.schedule.total_steps,
+            1e3 * least_alone,
+            100.0 * least_alone / least_with
+        );
+        let mut group = c.benchmark_group(format!("patient_model/{name}"));
+        group.sample_size(20);
+        group.bench_function("with_patient", |b| {
+            b.iter(|| with.run(false, None).expect("runs"))
+        });
+        group.bench_function("without_patient", |b| {
+            b.iter(|| without.run(false, None).expect("runs"))
+        });
+        group.finish();
+    }
+}
+
+criterion_group!(all, benches, patient_model);
 criterion_main!(all);
