@@ -113,6 +113,16 @@ pub enum Grade {
     Text(String),
 }
 
+impl std::fmt::Display for Grade {
+    /// The grade as the scenario writes it: `5`, `"2+"`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Grade::Number(x) => write!(f, "{x}"),
+            Grade::Text(t) => write!(f, "\"{t}\""),
+        }
+    }
+}
+
 impl Grade {
     /// The grade as the table's row name (`0`, `1`, `1+`, …), or `None` off the scale.
     pub fn row(&self) -> Option<String> {

@@ -429,6 +429,14 @@ mod tests {
             let e = resolve(text, &[LimbJoint::Knee]).unwrap_err().to_string();
             assert!(e.contains(key) && e.contains("t.toml"), "{text}: {e}");
         }
+        // A grade off the scale is quoted as written.
+        for (text, written) in [
+            ("[patient.knee]\nmas = 5", "mas = 5:"),
+            ("[patient.knee]\nmas = \"2+\"", "mas = \"2+\":"),
+        ] {
+            let e = resolve(text, &[LimbJoint::Knee]).unwrap_err().to_string();
+            assert!(e.contains(written), "{text}: {e}");
+        }
     }
 
     #[test]

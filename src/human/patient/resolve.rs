@@ -38,7 +38,7 @@ pub(super) fn joint_model(
             scenario.error_at(
                 &key("mas"),
                 format!(
-                    "{} = {g:?}: expected a Modified Ashworth grade, 0, 1, \"1+\", 2, 3 or 4",
+                    "{} = {g}: expected a Modified Ashworth grade, 0, 1, \"1+\", 2, 3 or 4",
                     key("mas")
                 ),
             )
