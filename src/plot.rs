@@ -253,8 +253,8 @@ pub fn xy_curves(
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(y_label)
-            .x_label_formatter(&|x| crate::metrics::fmt((s * x * 1e6).round() / 1e6))
-            .y_label_formatter(&|y| crate::metrics::fmt((y * 1e6).round() / 1e6))
+            .x_label_formatter(&|x| crate::metrics::fmt((s * x * 1e6).round() / 1e6 + 0.0))
+            .y_label_formatter(&|y| crate::metrics::fmt((y * 1e6).round() / 1e6 + 0.0))
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|e| e.to_string())?;

@@ -43,7 +43,8 @@ pub(super) struct Recorder {
     step_deg: f64,
     direction: f64,
     from_deg: f64,
-    y_range: [f64; 2],
+    /// The resistance axis: its ends and tick step, N·m.
+    y_axis: [f64; 3],
     outline: Vec<[f64; 2]>,
 }
 
@@ -75,7 +76,7 @@ impl Recorder {
             t.add_plot_series("torque_nm", "nm", "inertial", "model", style::GREY),
         ];
         let model = [
-            t.add_plot_series("patient_model_nm", "nm", "model", "total", style::INK),
+            t.add_plot_series("patient_model_nm", "nm", "model", "total", style::PURPLE),
             t.add_plot_series("patient_model_nm", "nm", "model", "passive", style::GREEN),
             t.add_plot_series("patient_model_nm", "nm", "model", "reflex", style::RED),
         ];
@@ -86,7 +87,7 @@ impl Recorder {
             GeometryKind::Strip { strips: 1 },
             outline.len(),
             &[rgb(60, 60, 200)],
-            &[0.012],
+            &[0.008],
         );
         let p = &setup.protocol;
         let from_deg = p.pass(0).map_or(0.0, |s| s.from_rad.to_degrees());
@@ -105,7 +106,7 @@ impl Recorder {
             &colors,
             &[0.004],
         );
-        let y_range = nice_range(forecast_nm(setup));
+        let y_axis = nice_range(forecast_nm(setup));
         let rec = Self {
             angle,
             resistance,
@@ -118,7 +119,7 @@ impl Recorder {
             step_deg,
             direction: p.direction,
             from_deg,
-            y_range,
+            y_axis,
             outline,
         };
         rec.statics(&mut t, setup, span_deg);
@@ -128,13 +129,13 @@ impl Recorder {
 
     /// The plane point of stretch `x_deg` and resistance `r_nm` in the curves' plot.
     fn point(&self, x_deg: f64, r_nm: f64) -> [f64; 2] {
-        let [lo, hi] = self.y_range;
+        let [lo, hi, _] = self.y_axis;
         [X_PER_DEG * x_deg, PLOT_HEIGHT * (r_nm - lo) / (hi - lo)]
     }
 
-    /// The curves' axes, ticks and labels, and the limb's fixed segment.
+    /// The curves' axes, ticks and labels, and the limb's fixed segment and range.
     fn statics(&self, t: &mut Trace, setup: &Setup, span_deg: f64) {
-        let [lo, hi] = self.y_range;
+        let [lo, hi, step] = self.y_axis;
         let (x1, zero) = (X_PER_DEG * span_deg, self.point(0.0, 0.0)[1]);
         let mut strips = vec![
             vec![
@@ -148,22 +149,30 @@ impl Recorder {
         ];
         let (mut points, mut labels) = (Vec::new(), Vec::new());
         let joint = setup.joint.name();
-        // Ticks every 30° of joint angle (every 10° in a range under 60°).
+        // Ticks every 30° of joint angle (10° in a range under 60°), and at both ends.
         let every = if span_deg < 60.0 { 10.0 } else { 30.0 };
         let a0 = self.from_deg.min(self.from_deg + self.direction * span_deg);
+        let mut angles = vec![a0, a0 + span_deg];
         let mut a = (a0 / every).ceil() * every;
-        while a <= a0 + span_deg + 1e-9 {
+        while a < a0 + span_deg - 0.2 * every {
+            if a > a0 + 0.2 * every {
+                angles.push(a);
+            }
+            a += every;
+        }
+        for a in angles {
             let x = X_PER_DEG * self.direction * (a - self.from_deg);
             strips.push(vec![[x, 0.0], [x, -0.03]]);
             points.push([x, -0.06]);
             labels.push(format!("{}°", crate::metrics::fmt(a)));
-            a += every;
         }
-        for r in [lo, 0.5 * (lo + hi), hi, 0.0] {
+        let ticks = ((hi - lo) / step).round() as usize;
+        for k in 0..=ticks {
+            let r = lo + k as f64 * step;
             let y = self.point(0.0, r)[1];
             strips.push(vec![[-0.03, y], [0.0, y]]);
-            points.push([-0.1, y]);
-            labels.push(format!("{} N·m", crate::metrics::fmt(r)));
+            points.push([-0.16, y]);
+            labels.push(format!("{} N·m", crate::metrics::fmt(r + 0.0)));
         }
         points.push([0.5 * x1, -0.14]);
         labels.push(format!("{joint} angle, {} stretched →", setup.group_name()));
@@ -180,24 +189,40 @@ impl Recorder {
             color: style::DARK_GREY,
             radius_m: 0.001,
         });
+        // The limb's reach at the normal range's ends, so that the view holds the whole motion.
+        let reach = self
+            .outline
+            .iter()
+            .map(|p| p[0].hypot(p[1]))
+            .fold(0.0, f64::max);
+        let end = |deg: f64| {
+            let (s, c) = deg.to_radians().sin_cos();
+            vec![[0.0, 0.0], [reach * c, reach * s]]
+        };
+        let mut rig = vec![end(setup.range_deg[0]), end(setup.range_deg[1])];
         if let Some(len) = setup.limb.proximal_m {
-            let end = match setup.joint {
-                crate::human::limb::LimbJoint::Ankle => [0.0, len],
-                _ => [-len, 0.0],
-            };
-            t.static_strips.push(StaticStrips {
-                path: "rig/proximal".into(),
-                strips: vec![vec![[0.0, 0.0], end]],
-                color: style::GREY,
-                radius_m: 0.012,
+            rig.push(match setup.joint {
+                crate::human::limb::LimbJoint::Ankle => vec![[0.0, 0.0], [0.0, len]],
+                _ => vec![[0.0, 0.0], [-len, 0.0]],
             });
         }
+        t.static_strips.push(StaticStrips {
+            path: "rig/range".into(),
+            strips: rig,
+            color: style::GREY,
+            radius_m: 0.003,
+        });
+        let [r0, r1] = setup.range_deg;
         t.statics.push(StaticPoints {
             path: "rig/joint".into(),
-            points: vec![[0.0, 0.0]],
-            labels: vec![format!("{joint} (motor)")],
-            color: style::INK,
-            radius_m: 0.02,
+            points: vec![[0.0, 0.0], end(r0)[1], end(r1)[1]],
+            labels: vec![
+                format!("{joint} (motor)"),
+                format!("{}°", crate::metrics::fmt(r0)),
+                format!("{}°", crate::metrics::fmt(r1)),
+            ],
+            color: style::GREY,
+            radius_m: 0.008,
         });
     }
 
@@ -291,8 +316,8 @@ fn forecast_nm(setup: &Setup) -> [f64; 2] {
     [lo, hi]
 }
 
-/// A range from `r` rounded out to whole steps of 1, 2 or 5 × 10ⁿ N·m.
-fn nice_range([lo, hi]: [f64; 2]) -> [f64; 2] {
+/// A range from `r` rounded out to whole steps of 1, 2 or 5 × 10ⁿ N·m: its ends and the step.
+fn nice_range([lo, hi]: [f64; 2]) -> [f64; 3] {
     let span = (hi - lo).max(1e-3);
     let raw = span / 4.0;
     let mag = 10f64.powf(raw.log10().floor());
@@ -301,7 +326,7 @@ fn nice_range([lo, hi]: [f64; 2]) -> [f64; 2] {
         .map(|m| m * mag)
         .find(|s| *s >= raw)
         .unwrap_or(10.0 * mag);
-    [(lo / step).floor() * step, (hi / step).ceil() * step]
+    [(lo / step).floor() * step, (hi / step).ceil() * step, step]
 }
 
 /// The PNG of the passes' resistance against angle, with the catch marked.
