@@ -39,13 +39,9 @@ fn a_healthy_elbow_resists_about_as_much_fast_as_slow_and_does_not_catch() {
     assert!(out.incomplete.is_none());
 }
 
-/// The composed grade table's MAS 2 gives a rise of 2.93 in this protocol, short of the 3 the
-/// issue asks for: both passes peak at the range's end, the V1 pass on the end-range tissue
-/// (1.7 × 2 N·m at 0°) with 0.35 N·m of reflex (3.75 N·m), the V3 pass on the same tissue with
-/// 7.6 N·m of reflex (11.0 N·m). Kept as the issue states it, and ignored until it is decided
-/// whether the table or the threshold changes.
+/// A MAS-2 elbow resists at least three times as much at V3 as at V1 (the grade table's
+/// grade 2 is calibrated to this protocol: see its header).
 #[test]
-#[ignore = "MAS 2 of assets/patient_spasticity_grades.csv gives 2.93 (< 3): awaiting a decision"]
 fn a_mas_2_elbow_resists_at_least_three_times_as_much_fast_as_slow() {
     let (out, _) = setup("patient_stretch_test", &[]).run_passes().unwrap();
     let rise = out.metrics.get("resistance_rise_v3_over_v1").unwrap();

@@ -214,6 +214,13 @@ impl TraceSink for RrdWriter {
         self.sent = self.sent.max(range.end);
         Ok(())
     }
+
+    fn beside(&self, name: &std::path::Path) -> std::path::PathBuf {
+        match self.target.parent() {
+            Some(dir) if !name.is_absolute() => dir.join(name),
+            _ => name.to_path_buf(),
+        }
+    }
 }
 
 impl Drop for RrdWriter {

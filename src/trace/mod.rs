@@ -510,6 +510,12 @@ pub use style::rgb;
 pub trait TraceSink {
     /// Receives samples `range` of `trace` (the series and tracks declared so far are final).
     fn samples(&mut self, trace: &Trace, range: std::ops::Range<usize>) -> crate::Result<()>;
+
+    /// Where a file the run writes beside its recording goes: `name` in the recording's folder
+    /// (a sink without a folder leaves `name` as written).
+    fn beside(&self, name: &std::path::Path) -> std::path::PathBuf {
+        name.to_path_buf()
+    }
 }
 
 /// Samples per block handed to a [`TraceSink`] during a run.

@@ -266,7 +266,7 @@ pub struct RecordSection {
     /// Write the `.rrd` by default (default true).
     pub enabled: bool,
     /// The resistance against angle of every pass as a PNG, written when the run writes a
-    /// recording; relative to the working directory, as the `.rrd` (default: none).
+    /// recording; a relative path is taken in the recording's folder (default: none).
     pub png: Option<String>,
     /// The recording's sample period, s (default 0.01); a whole number of control periods.
     pub sample_period_s: f64,

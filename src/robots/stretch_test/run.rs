@@ -126,17 +126,17 @@ struct SimOut {
 
 impl Setup {
     /// Runs the scenario, keeping the trace when `keep_trace` or a `sink` is given; with a sink
-    /// (the run writes a recording), also writes `record.png` when the scenario names one.
+    /// (the run writes a recording), also writes `record.png` when the scenario names one, in
+    /// the recording's folder.
     pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
+        let png = match (&sink, &self.file.record.png) {
+            (Some(s), Some(name)) => Some(s.beside(std::path::Path::new(name))),
+            _ => None,
+        };
         let recording = sink.is_some();
         let out = self.simulate(keep_trace || recording, sink)?;
-        if let (true, Some(png)) = (recording, &self.file.record.png) {
-            recording::write_png(
-                self,
-                out.acc.passes(),
-                out.acc.catch_rad(),
-                std::path::Path::new(png),
-            )?;
+        if let Some(png) = png {
+            recording::write_png(self, out.acc.passes(), out.acc.catch_rad(), &png)?;
         }
         Ok(self.output(out))
     }
