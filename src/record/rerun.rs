@@ -10,15 +10,15 @@
 use super::AtomicFile;
 use crate::error::{Error, Result};
 use crate::trace::{GeometryKind, Layout, Trace, TraceSink};
+use re_sdk_types::archetypes::{LineStrips2D, Points2D, Scalars, SeriesLines, TextLog};
+use re_sdk_types::components::{Color, LineStrip2D, Position2D, Radius};
 use rerun::blueprint::components::PlayState;
 use rerun::blueprint::{
     Blueprint, BlueprintActivation, ContainerLike, Horizontal, Spatial2DView, Tabs, TextLogView,
     TimePanel, TimeSeriesView, Vertical,
 };
-use rerun::{
-    Color, LineStrip2D, LineStrips2D, Points2D, Position2D, Radius, RecordingStream,
-    RecordingStreamBuilder, Scalars, SeriesLines, TextLog, TimeColumn,
-};
+use rerun::log::TimeColumn;
+use rerun::{RecordingStream, RecordingStreamBuilder};
 use std::ops::Range;
 use std::path::Path;
 
@@ -464,7 +464,7 @@ pub struct RrdSummary {
 
 /// Decodes `path` and summarises it.
 pub fn read_rrd(path: &Path) -> Result<RrdSummary> {
-    use rerun::external::re_log_encoding::DecoderApp;
+    use re_log_encoding::DecoderApp;
     use rerun::external::re_log_types::{LogMsg, StoreKind};
     let err = |m: String| Error::Write {
         path: path.to_path_buf(),
