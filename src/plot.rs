@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
@@ -18,9 +19,17 @@ fn register_font() {
     });
 }
 
+/// A plot's drawing area: plotters draws into an RGB buffer of ours, which [`write_png`] encodes.
+type Root<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// Draws a picture of `(width, height)` pixels with `draw` and writes it to `path` as a PNG,
+/// atomically (`<stem>.partial.png` beside it, then renamed). plotters only draws: the PNG is
+/// encoded here with the `png` crate that Rerun's `image` already builds, instead of plotters'
+/// `bitmap_encoder`, which would build a second, older `image` and `png`.
 fn write_png(
     path: &Path,
-    draw: impl FnOnce(&Path) -> std::result::Result<(), String>,
+    (width, height): (u32, u32),
+    draw: impl FnOnce(Root<'_>) -> std::result::Result<(), String>,
 ) -> Result<()> {
     register_font();
     let parent = path.parent().unwrap_or(Path::new("."));
@@ -28,10 +37,12 @@ fn write_png(
         .file_stem()
         .map(|s| s.to_string_lossy().to_string())
         .unwrap_or_else(|| "plot".into());
-    // plotters picks the encoder from the extension, so the partial file keeps `.png`.
     let partial = parent.join(format!("{stem}.partial.png"));
-    let result =
-        draw(&partial).and_then(|_| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
+    let mut rgb = vec![0u8; width as usize * height as usize * 3];
+    let result = draw(BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area())
+        .and_then(|_| encode_png((width, height), &rgb))
+        .and_then(|bytes| std::fs::write(&partial, bytes).map_err(|e| e.to_string()))
+        .and_then(|_| std::fs::rename(&partial, path).map_err(|e| e.to_string()));
     if result.is_err() {
         let _ = std::fs::remove_file(&partial);
     }
@@ -39,6 +50,18 @@ fn write_png(
         path: path.to_path_buf(),
         message,
     })
+}
+
+/// An 8-bit RGB picture, row by row from the top, as a PNG file's bytes.
+fn encode_png((width, height): (u32, u32), rgb: &[u8]) -> std::result::Result<Vec<u8>, String> {
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header().map_err(|e| e.to_string())?;
+    writer.write_image_data(rgb).map_err(|e| e.to_string())?;
+    writer.finish().map_err(|e| e.to_string())?;
+    Ok(bytes)
 }
 
 /// The paper's figure as a dashed horizontal line across `x`, with its legend entry.
@@ -105,8 +128,7 @@ pub fn line_plot(
         .zip(y)
         .filter_map(|(a, b)| b.filter(|v| v.is_finite()).map(|b| (*a, b)))
         .collect();
-    write_png(path, |p| {
-        let root = BitMapBackend::new(p, (800, 500)).into_drawing_area();
+    write_png(path, (800, 500), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (x0, x1) = bounds(pts.iter().map(|p| p.0));
         let (y0, y1) = bounds(pts.iter().map(|p| p.1).chain(reference));
@@ -172,8 +194,7 @@ pub fn epoch_curves(
         RGBColor(230, 159, 0),
         RGBColor(0, 158, 115),
     ];
-    write_png(path, |p| {
-        let root = BitMapBackend::new(p, (800, 500)).into_drawing_area();
+    write_png(path, (800, 500), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title, ("sans-serif", 22))
@@ -372,8 +393,7 @@ fn grid_plot(
     cells: &[Vec<Cell>],
     extra: Extra,
 ) -> Result<()> {
-    write_png(path, |p| {
-        let root = BitMapBackend::new(p, (800, 600)).into_drawing_area();
+    write_png(path, (800, 600), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (area, strip, bar_area) = match &extra {
             Extra::Legend(l) if !l.is_empty() => {
