@@ -56,8 +56,7 @@ pub fn write(
 fn box_plot(path: &Path, key: &str, groups: &[(String, Vec<f64>)], subjects: usize) -> Result<()> {
     let label = crate::metrics::label(key);
     let (y0, y1) = bounds(groups.iter().flat_map(|(_, v)| v.iter().copied()));
-    write_png(path, |p| {
-        let root = BitMapBackend::new(p, (700, 500)).into_drawing_area();
+    write_png(path, (700, 500), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let n = groups.len() as f64;
         let mut chart = ChartBuilder::on(&root)
@@ -151,8 +150,7 @@ fn curve_plot(path: &Path, c: &super::CurveSection, curves: &[report::Curve]) ->
         crate::metrics::label(&c.y),
         crate::metrics::label(&c.x)
     );
-    write_png(path, |p| {
-        let root = BitMapBackend::new(p, (800, 500)).into_drawing_area();
+    write_png(path, (800, 500), |root| {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let mut chart = ChartBuilder::on(&root)
             .caption(title.as_str(), ("sans-serif", 18))
