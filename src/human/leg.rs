@@ -69,6 +69,12 @@ impl Leg {
     /// (thigh, shank) from its proximal joint. Hip flexion turns counter-clockwise (axis
     /// 0 −1 0), knee flexion clockwise (0 1 0).
     pub fn urdf(&self, hip: [f64; 2], brace_m: [f64; 2]) -> String {
+        self.urdf_suffixed(hip, brace_m, "")
+    }
+
+    /// [`Leg::urdf`] with every name (the robot's, its links', joints' and frames') ending in
+    /// `suffix`: one leg of two in one world (`_right`, `_left`), whose names must differ.
+    pub fn urdf_suffixed(&self, hip: [f64; 2], brace_m: [f64; 2], suffix: &str) -> String {
         let (t, s) = (&self.thigh, &self.shank);
         let inertial = |seg: &Segment| {
             format!(
@@ -80,11 +86,11 @@ impl Leg {
         };
         let frame = |name: &str, parent: &str, z: f64| {
             format!(
-                "  <joint name=\"{name}_joint\" type=\"fixed\"><parent link=\"{parent}\"/><child link=\"{name}\"/><origin xyz=\"0 0 {z:.9}\" rpy=\"0 0 0\"/></joint>\n  <link name=\"{name}\"/>\n"
+                "  <joint name=\"{name}{suffix}_joint\" type=\"fixed\"><parent link=\"{parent}{suffix}\"/><child link=\"{name}{suffix}\"/><origin xyz=\"0 0 {z:.9}\" rpy=\"0 0 0\"/></joint>\n  <link name=\"{name}{suffix}\"/>\n"
             )
         };
         format!(
-            "<?xml version=\"1.0\"?>\n<!-- A {:.1} kg, {:.3} m subject's leg (de Leva 1996, Winter 2009), written by rehabsim -->\n<robot name=\"human_leg\">\n  <link name=\"human_pelvis\"/>\n  <joint name=\"human_hip\" type=\"continuous\"><parent link=\"human_pelvis\"/><child link=\"human_thigh\"/><origin xyz=\"{:.9} 0 {:.9}\" rpy=\"0 0 0\"/><axis xyz=\"0 -1 0\"/></joint>\n  <link name=\"human_thigh\">{}</link>\n  <joint name=\"human_knee\" type=\"continuous\"><parent link=\"human_thigh\"/><child link=\"human_shank\"/><origin xyz=\"0 0 {:.9}\" rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"/></joint>\n  <link name=\"human_shank\">{}</link>\n{}{}</robot>\n",
+            "<?xml version=\"1.0\"?>\n<!-- A {:.1} kg, {:.3} m subject's leg (de Leva 1996, Winter 2009), written by rehabsim -->\n<robot name=\"human_leg{suffix}\">\n  <link name=\"human_pelvis{suffix}\"/>\n  <joint name=\"human_hip{suffix}\" type=\"continuous\"><parent link=\"human_pelvis{suffix}\"/><child link=\"human_thigh{suffix}\"/><origin xyz=\"{:.9} 0 {:.9}\" rpy=\"0 0 0\"/><axis xyz=\"0 -1 0\"/></joint>\n  <link name=\"human_thigh{suffix}\">{}</link>\n  <joint name=\"human_knee{suffix}\" type=\"continuous\"><parent link=\"human_thigh{suffix}\"/><child link=\"human_shank{suffix}\"/><origin xyz=\"0 0 {:.9}\" rpy=\"0 0 0\"/><axis xyz=\"0 1 0\"/></joint>\n  <link name=\"human_shank{suffix}\">{}</link>\n{}{}</robot>\n",
             self.body_mass_kg,
             self.height_m,
             hip[0],

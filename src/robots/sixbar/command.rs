@@ -1,4 +1,6 @@
-//! `rehabsim synth-sixbar`: the synthesis from the command line, its URDF and its report.
+//! `rehabsim synth-sixbar`: the synthesis from the command line, its URDF and its report;
+//! with `--bilateral-out`, also the bilateral trainer's URDF of the design (two copies of the
+//! linkage on one crank), and with `--from`, that URDF of an existing design without a search.
 
 use super::gait::Gait;
 use super::synthesis::{synthesise, Case, Constraints, Effort, Synthesis};
@@ -43,10 +45,68 @@ pub struct SynthArgs {
     /// length from the knee (0.246 H), Winter's proportions.
     #[arg(long, default_value_t = 1.75)]
     pub subject_height_m: f64,
+    /// Also write the bilateral trainer's URDF of the design here (the paper's Fig. 1a: two
+    /// copies of the linkage on one crank, the left `--left-phase-pct` of the cycle behind).
+    #[arg(long)]
+    pub bilateral_out: Option<PathBuf>,
+    /// How far the bilateral trainer's left leg lags the right, % of the gait cycle (the
+    /// paper's half a cycle: 50).
+    #[arg(long, default_value_t = 50.0)]
+    pub left_phase_pct: f64,
+    /// No search: the design of this one-leg six-bar URDF (as `--out` writes), for
+    /// `--bilateral-out` (which it needs; nothing else is written).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+}
+
+/// An error of the command line's flags.
+fn flag_error(message: String) -> Error {
+    Error::Scenario {
+        file: "synth-sixbar".into(),
+        message,
+    }
+}
+
+/// The bilateral URDF of design `d` (`--left-phase-pct` apart), `what` says what made it.
+fn bilateral_text(args: &SynthArgs, d: &super::geometry::Design, what: &str) -> Result<String> {
+    let pct = args.left_phase_pct;
+    if !(0.0..100.0).contains(&pct) {
+        return Err(flag_error(format!(
+            "--left-phase-pct {pct} must be a phase lag in [0, 100) % of the gait cycle"
+        )));
+    }
+    let comment = format!(
+        "Written by `rehabsim synth-sixbar --bilateral-out`: the bilateral trainer of {what}, two copies of the linkage on one crank, the left leg {pct} % of the gait cycle behind the right"
+    );
+    urdf::write_bilateral(d, pct / 100.0, &comment).ok_or_else(|| {
+        Error::Simulation(format!(
+            "the design ({what}) does not assemble at the bilateral URDF's zero"
+        ))
+    })
+}
+
+/// `--from`: the bilateral URDF of an existing design, no search.
+fn from_urdf(args: &SynthArgs, from: &std::path::Path) -> Result<()> {
+    let Some(path) = &args.bilateral_out else {
+        return Err(flag_error(
+            "--from writes the bilateral trainer's URDF of the design: it needs --bilateral-out"
+                .into(),
+        ));
+    };
+    let out = AtomicFile::new(path)?;
+    let model = crate::model::urdf::load_file(from)?;
+    let linkage = super::model::Linkage::from_model(&model, 9.81)?;
+    let text = bilateral_text(args, &linkage.design, &from.display().to_string())?;
+    out.write_all(text.as_bytes())?;
+    eprintln!("wrote {}", path.display());
+    Ok(())
 }
 
 /// Runs the synthesis and writes its outputs (each complete or not at all).
 pub fn synth(args: &SynthArgs) -> Result<()> {
+    if let Some(from) = &args.from {
+        return from_urdf(args, from);
+    }
     let gait = match &args.gait {
         None => Gait::normative(),
         Some(p) => {
@@ -96,6 +156,11 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         .as_ref()
         .map(|p| AtomicFile::new(p))
         .transpose()?;
+    let bilateral = args
+        .bilateral_out
+        .as_ref()
+        .map(|p| AtomicFile::new(p))
+        .transpose()?;
     let effort = Effort {
         seed: args.seed,
         restarts: args.restarts,
@@ -130,6 +195,10 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         ))
     })?;
     out.write_all(text.as_bytes())?;
+    if let Some(b) = bilateral {
+        let what = format!("the synthesis' case {} (seed {})", w.case.label(), args.seed);
+        b.write_all(bilateral_text(args, &w.design, &what)?.as_bytes())?;
+    }
     if let Some(r) = report {
         let json = serde_json::json!({
             "seed": args.seed,

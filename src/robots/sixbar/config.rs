@@ -2,7 +2,7 @@
 //! the run scenario ([`SixbarFile`]: the shared `[scenario]`, `[physics]`, `[record]`, then
 //! `[model]`, `[motor]`, `[controller]` with `[controller.stiffness]`, `[sensors]`,
 //! `[initial]`, `[metrics]`, `[subject]`, `[human]`, `[braces]`, `[estimator]`,
-//! `[reference]`), the validation scenario ([`ValidateFile`]) and the estimator's training
+//! `[bilateral]`, `[reference]`), the validation scenario ([`ValidateFile`]) and the estimator's training
 //! file ([`TrainingFile`]).
 //!
 //! Nothing here is checked: the setup checks the run scenario (`setup.rs`), the validation its
@@ -43,6 +43,10 @@ crate::scenario_file! {
         /// `[estimator]`: the human-torque estimator the stiffness controller uses.
         #[serde(default)]
         pub estimator: Option<EstimatorSection>,
+        /// `[bilateral]`: the paper's bilateral trainer, two linkages on one crank (its
+        /// presence needs a bilateral URDF; absent: the one-leg trainer).
+        #[serde(default)]
+        pub bilateral: Option<BilateralSection>,
         /// `[reference]`: published figures by metric key.
         #[serde(default)]
         pub reference: BTreeMap<String, f64>,
@@ -370,23 +374,47 @@ pub enum Kind {
     Learned,
     /// The true human torque (the simulation knows it): the ceiling.
     Truth,
+    /// On the bilateral trainer: the one-leg network in `weights` run on each side's load
+    /// cells at that side's gait phase, the two estimates summed (one estimator per side, as
+    /// against `learned`'s one for the crank).
+    LearnedPerSide,
 }
 
 /// `[estimator]`.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EstimatorSection {
-    /// `learned` or `truth`.
+    /// `learned`, `learned_per_side` (bilateral) or `truth`.
     pub kind: Kind,
-    /// The weights file of `learned`, relative to the scenario (as `train-estimator` writes).
-    #[serde(default = "default_weights")]
-    pub weights: String,
+    /// The weights file of `learned` (and `learned_per_side`), relative to the scenario (as
+    /// `train-estimator` writes); when the file does not say, the committed estimator of the
+    /// trainer, from a scenario in `scenarios/` ([`DEFAULT_WEIGHTS`], or
+    /// [`DEFAULT_BILATERAL_WEIGHTS`] for a `learned` estimator on the bilateral trainer).
+    #[serde(default)]
+    pub weights: Option<String>,
 }
 
-/// `estimator.weights` when the file does not say: the committed estimator, from a scenario
-/// in `scenarios/`.
-fn default_weights() -> String {
-    "../assets/sixbar_estimator.json".into()
+/// `estimator.weights` when the file does not say, on the one-leg trainer (and for
+/// `learned_per_side`, which runs its network on each side): the committed estimator.
+pub const DEFAULT_WEIGHTS: &str = "../assets/sixbar_estimator.json";
+
+/// `estimator.weights` when the file does not say, for a `learned` estimator on the bilateral
+/// trainer: the committed crank estimator of both sides' load cells.
+pub const DEFAULT_BILATERAL_WEIGHTS: &str = "../assets/sixbar_bilateral_estimator.json";
+
+/// `[bilateral]`: the paper's bilateral trainer (Section 2.1, Fig. 1a: "a bilateral system
+/// for both right and left leg", "actuated by a single motor"): the model's URDF holds two
+/// copies of the linkage on one crank (`synth-sixbar --bilateral-out`), the right side at
+/// heel strike at the URDF's zero and the left a fraction of the gait cycle behind it, which
+/// the setup reads from the URDF; with a `[subject]`, one leg strapped into each side.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BilateralSection {
+    /// How far the left leg's gait cycle lags the right's, % of the cycle. The paper's
+    /// trainer walks its legs half a cycle apart (50); a URDF whose cranks are any other
+    /// fraction apart needs this key to say so (and to agree with it). Absent: 50.
+    #[serde(default)]
+    pub left_phase_pct: Option<f64>,
 }
 
 crate::scenario_file! {

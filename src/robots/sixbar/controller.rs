@@ -5,10 +5,13 @@
 //! with a human strapped in, stiffness control (section 2.4, Fig. 3): T_rob, plus the human
 //! torque its estimator reads from the load cells and the crank, plus a stiffness on the
 //! crank's error that rises while the robot carries the leg and falls when the human walks.
+//! On the bilateral trainer the one motor drives both linkages: its model is their sum
+//! ([`Shaft`]), its estimator reads both legs' load cells, its one stiffness law sees both
+//! legs' load.
 
 use super::config::{ControllerSection, Mode, MotorSection};
 use super::estimator::Estimator;
-use super::model::Linkage;
+use super::model::Shaft;
 use crate::cosim;
 use crate::cosim::noise::low_pass_weight as blend;
 use crate::error::Result;
@@ -21,8 +24,9 @@ pub struct Sensors {
     pub t_s: f64,
     /// The crank encoder: its angle from heel strike, quantised (rad).
     pub crank_rad: f64,
-    /// The thigh and shank load cells (F_th, F_sh), N; 0 without a human.
-    pub load_cells_n: [f64; 2],
+    /// The thigh and shank load cells (F_th, F_sh) of each leg, N: the right (or only) leg's,
+    /// then the left's; 0 without a human, the left's 0 on the one-leg trainer.
+    pub load_cells_n: [[f64; 2]; 2],
     /// The true human torque at the crank (N·m), delivered only to a controller whose
     /// estimator is `truth` (the ceiling a learned estimator is compared with).
     pub true_human_torque_nm: Option<f64>,
@@ -162,7 +166,7 @@ pub fn reference(q0: f64, speed: f64, ramp: f64, t: f64) -> [f64; 3] {
 /// The crank controller.
 pub struct Controller {
     cfg: ControllerSection,
-    model: Linkage,
+    model: Shaft,
     q0: f64,
     period_s: f64,
     filter_s: f64,
@@ -174,8 +178,9 @@ pub struct Controller {
 }
 
 impl Controller {
-    /// A controller with its own model, starting from crank angle `q0` at speed `w0`.
-    pub fn new(cfg: &ControllerSection, model: Linkage, q0: f64, w0: f64, filter_s: f64) -> Self {
+    /// A controller with its own model of what the crank turns, starting from crank angle
+    /// `q0` at speed `w0`.
+    pub fn new(cfg: &ControllerSection, model: Shaft, q0: f64, w0: f64, filter_s: f64) -> Self {
         Controller {
             cfg: cfg.clone(),
             model,

@@ -6,7 +6,10 @@
 //! Fig. 1b), and the joint torques of the relaxed or walking human.
 //!
 //! Body-weight support: the leg hangs from a fixed hip; the rest of the body's weight is not
-//! on it (the paper's harness).
+//! on it (the paper's harness). On the bilateral trainer each side has its leg, both hanging
+//! from the one fixed hip at G (the pelvis held where the trainer's hip axis is), every name
+//! of a leg (its URDF's, its braces' frames) suffixed with its side, and the left leg's gait
+//! a phase behind the right's ([`LegSide`]).
 
 use super::config::{
     BraceSpec, BracesSection, HumanSection, InitialSection, Reference, SexKey, SubjectSection,
@@ -53,6 +56,26 @@ pub struct Human {
     pub links: [usize; 2],
     /// The leg's joint positions and rates at the start, along the links.
     pub initial: ([f64; 2], [f64; 2]),
+    /// How far the leg's gait cycle lags the crank's, a fraction (0 for the one-leg trainer's
+    /// leg and the bilateral's right; its gait fraction is crank / 2π − phase).
+    pub phase: f64,
+}
+
+/// Which leg of the trainer a [`Human`] is: the suffix of its names and its gait's lag.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LegSide<'a> {
+    /// What every name of the leg ends in (`""` on the one-leg trainer, `_right`, `_left`).
+    pub suffix: &'a str,
+    /// How far its gait cycle lags the crank's, a fraction.
+    pub phase: f64,
+}
+
+impl LegSide<'static> {
+    /// The one-leg trainer's leg.
+    pub const ONLY: LegSide<'static> = LegSide {
+        suffix: "",
+        phase: 0.0,
+    };
 }
 
 /// The two pins a robot link's local frame is measured from (thigh G→H, shank H→K), with
@@ -111,6 +134,8 @@ pub struct Sections<'a> {
     pub braces: &'a BracesSection,
     /// `[initial]`: where the linkage, and the leg along it, start.
     pub initial: &'a InitialSection,
+    /// Which leg.
+    pub side: LegSide<'a>,
 }
 
 /// Crank angles, evenly spread over a turn, at which the linkage must assemble for a leg to
@@ -149,6 +174,7 @@ impl Human {
         let Sections {
             human: section,
             braces,
+            side,
             ..
         } = sections;
         check(scenario, section, braces)?;
@@ -156,14 +182,14 @@ impl Human {
         let at = brace_positions(scenario, robot, braces, &leg)?;
         check_full_turn(scenario, robot, linkage)?;
         let start = Start::of(scenario, linkage, sections.initial)?;
-        let (mut model, joints, links) = combine(robot, &leg, start.pose.g, at)?;
+        let (mut model, joints, links) = combine(robot, &leg, start.pose.g, at, side.suffix)?;
         let (hq, hqd) = (
             leg_joints(&start.pose),
             leg_rates(&start.kinematics, start.crank_radps),
         );
-        let made = brace_frames(&mut model, linkage, &start, joints, hq)?;
+        let made = brace_frames(&mut model, linkage, &start, (joints, hq), side.suffix)?;
         let walker = Walker {
-            reference: walker_reference(section.reference, linkage, gait),
+            reference: walker_reference(section.reference, linkage, gait, side.phase),
             leg,
             kp_nm_per_rad: section.kp_nm_per_rad,
             kd_nms_per_rad: section.kd_nms_per_rad,
@@ -191,6 +217,7 @@ impl Human {
             joints,
             links,
             initial: (hq, hqd),
+            phase: side.phase,
         };
         Ok((human, model))
     }
@@ -434,36 +461,50 @@ fn named(what: &str, name: &str, i: Option<usize>) -> Result<usize> {
     })
 }
 
-/// The subject's leg URDF (hip at `hip`, brace frames `at` along the segments) combined with
-/// the linkage's model; the leg's hip and knee joints and its thigh and shank links in it.
+/// The subject's leg URDF (hip at `hip`, brace frames `at` along the segments, every name
+/// ending in `sfx`) combined with the model so far (the linkage's, and the other leg's); the
+/// leg's hip and knee joints and its thigh and shank links in it.
 fn combine(
     robot: &PlanarModel,
     leg: &Leg,
     hip: P2,
     at: [f64; 2],
+    sfx: &str,
 ) -> Result<(PlanarModel, [usize; 2], [usize; 2])> {
-    let human_model = crate::model::urdf::load_str(&leg.urdf(hip, at), LEG_SOURCE)?;
+    let source = match sfx {
+        "" => LEG_SOURCE.to_string(),
+        _ => format!("{LEG_SOURCE}, {}", sfx.trim_start_matches('_')),
+    };
+    let human_model = crate::model::urdf::load_str(&leg.urdf_suffixed(hip, at, sfx), &source)?;
     let model = PlanarModel::combine(&[robot.clone(), human_model])?;
+    let n = |base: &str| format!("{base}{sfx}");
+    let (hip, knee, thigh, shank) = (
+        n("human_hip"),
+        n("human_knee"),
+        n("human_thigh"),
+        n("human_shank"),
+    );
     let joints = [
-        named("joint", "human_hip", model.joint_index("human_hip"))?,
-        named("joint", "human_knee", model.joint_index("human_knee"))?,
+        named("joint", &hip, model.joint_index(&hip))?,
+        named("joint", &knee, model.joint_index(&knee))?,
     ];
     let links = [
-        named("link", "human_thigh", model.link_index("human_thigh"))?,
-        named("link", "human_shank", model.link_index("human_shank"))?,
+        named("link", &thigh, model.link_index(&thigh))?,
+        named("link", &shank, model.link_index(&shank))?,
     ];
     Ok((model, joints, links))
 }
 
 /// Adds each brace's robot-side frame to `model` where the human's brace frame is with the
-/// robot at the start and the leg along its links (hip and knee `leg`); each brace's human
-/// frame, robot frame, robot link (as [`LINKS`]) and robot point in the link's pin frame.
+/// robot at the start and the leg (its hip and knee joints, at hip and knee flexion) along its
+/// links; each brace's human frame, robot frame, robot link (as [`LINKS`]) and robot point in
+/// the link's pin frame. Every frame's name ends in `sfx`.
 fn brace_frames(
     model: &mut PlanarModel,
     linkage: &Linkage,
     start: &Start,
-    joints: [usize; 2],
-    leg: [f64; 2],
+    (joints, leg): ([usize; 2], [f64; 2]),
+    sfx: &str,
 ) -> Result<[(usize, usize, usize, P2); 2]> {
     let mut q = vec![0.0; model.ndofs()];
     for (k, &j) in linkage.index.joints.iter().enumerate() {
@@ -473,7 +514,7 @@ fn brace_frames(
     let poses = model.forward_kinematics(&q);
     let mut made = [(0, 0, 0, [0.0; 2]); 2];
     for (slot, (name, robot_link, _)) in made.iter_mut().zip(BRACED) {
-        let frame = format!("human_{name}_brace");
+        let frame = format!("human_{name}_brace{sfx}");
         let hf = named("frame", &frame, model.frame_index(&frame))?;
         let f = &model.frames[hf];
         let p = poses[f.link].transform_point(f.point_in_link);
@@ -483,7 +524,7 @@ fn brace_frames(
         let point = Pose2::new([0.0, 0.0], -pose.angle)
             .transform_point([p[0] - pose.translation[0], p[1] - pose.translation[1]]);
         model.frames.push(Frame {
-            name: format!("{name}_brace"),
+            name: format!("{name}_brace{sfx}"),
             link: rl,
             point_in_link: point,
         });
@@ -497,8 +538,14 @@ fn brace_frames(
     Ok(made)
 }
 
-/// The walker's reference: the normative gait, or the linkage's own path.
-fn walker_reference(reference: Reference, linkage: &Linkage, gait: &Gait) -> [Periodic; 2] {
+/// The walker's reference: the normative gait, or the linkage's own path, in the leg's gait
+/// phase (the leg's cycle lags the crank's by `phase`, a fraction).
+fn walker_reference(
+    reference: Reference,
+    linkage: &Linkage,
+    gait: &Gait,
+    phase: f64,
+) -> [Periodic; 2] {
     match reference {
         Reference::Normative => [
             Periodic::fit(&gait.thigh, NORMATIVE_HARMONICS),
@@ -508,7 +555,7 @@ fn walker_reference(reference: Reference, linkage: &Linkage, gait: &Gait) -> [Pe
             let n = TURN_SAMPLES;
             // Every sample assembles: the full turn was checked at these angles.
             let path: Vec<[f64; 2]> = (0..n)
-                .filter_map(|i| leg_pose(linkage, TAU * i as f64 / n as f64))
+                .filter_map(|i| leg_pose(linkage, TAU * i as f64 / n as f64 + TAU * phase))
                 .collect();
             let (t, k): (Vec<f64>, Vec<f64>) = path.iter().map(|p| (p[0], p[1])).unzip();
             [

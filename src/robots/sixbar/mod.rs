@@ -16,15 +16,24 @@
 //! - [`human`]: the subject's leg strapped in by two braces, with load cells (part 2);
 //! - [`estimator`], [`training`]: the human-torque estimator h of Eqs. 9–12 and
 //!   `rehabsim train-estimator`;
-//! - [`command`]: `rehabsim synth-sixbar`.
+//! - [`command`]: `rehabsim synth-sixbar`;
+//! - [`bilateral`], [`bilateral_metrics`], [`bilateral_recording`]: the paper's bilateral
+//!   trainer (Section 2.1, Fig. 1a), two linkages on one crank, a leg in each: its two sides
+//!   read from its URDF and checked, its metrics (the crank's and each side's), what its
+//!   recording shows.
 //!
 //! The modules import one another without a cycle: `config`, `gait`, `geometry` and
 //! `metrics` import none of the others; `model` and `urdf` the geometry; `synthesis` the gait
 //! and the geometry; `estimator` the config; the `controller` the config, the estimator and
-//! the model; `human` the config, gait, geometry and model; `setup` the config, controller,
-//! estimator, gait, human and model; `run`, `recording`, `validate`, `training` and `command`
-//! sit on top.
+//! the model; `human` the config, gait, geometry and model; `bilateral` the config, model and
+//! urdf; `bilateral_metrics` the metrics; `setup` the bilateral, config, controller,
+//! estimator, gait, human, model and urdf; `recording` and `bilateral_recording` the
+//! controller, geometry and setup (the bilateral's also the recording and its metrics' side
+//! names); `run`, `validate`, `training` and `command` sit on top.
 
+pub mod bilateral;
+pub mod bilateral_metrics;
+pub mod bilateral_recording;
 pub mod command;
 pub mod config;
 pub mod controller;
@@ -69,7 +78,11 @@ impl Prepared for Setup {
     }
 
     fn metric_names(&self) -> Vec<String> {
-        metrics::metric_names(self.human.is_some(), self.estimator.is_some())
+        let (human, estimator) = (self.human.is_some(), self.estimator.is_some());
+        match self.left {
+            None => metrics::metric_names(human, estimator),
+            Some(_) => bilateral_metrics::metric_names(human, estimator),
+        }
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -95,6 +95,16 @@ impl Linkage {
     /// loops `close_C`, `close_E`. The pose at q = 0 is heel strike; the crank's axis sign is
     /// the direction the gait advances.
     pub fn from_model(model: &PlanarModel, g_mps2: f64) -> Result<Linkage> {
+        Self::side_of(model, g_mps2, "")
+    }
+
+    /// One side of the bilateral trainer's URDF ([`super::urdf::write_bilateral`]), read as
+    /// [`Linkage::from_model`] reads the one-leg trainer's, but every name except the crank's
+    /// (`crank_joint`, `crank`: the one crank both sides share) carries `suffix` (`_right`,
+    /// `_left`): q = 0 is the side's pose at the URDF's zero, and the crank body, with both
+    /// arms, is in every side's bodies as it is in the model (the bilateral model counts it
+    /// once, [`Shaft`]).
+    pub fn side_of(model: &PlanarModel, g_mps2: f64, suffix: &str) -> Result<Linkage> {
         let err = |m: String| Error::Urdf {
             file: model.source.clone(),
             message: m,
@@ -102,17 +112,26 @@ impl Linkage {
         let find = |what: &str, name: &str, i: Option<usize>| {
             i.ok_or_else(|| err(format!("the six-bar needs a {what} named '{name}'")))
         };
+        let named = |k: usize, base: &str| match k {
+            0 => base.to_string(),
+            _ => format!("{base}{suffix}"),
+        };
         let mut joints = [0; 5];
         let mut links = [0; 5];
         for k in 0..5 {
-            joints[k] = find("joint", JOINTS[k], model.joint_index(JOINTS[k]))?;
-            links[k] = find("link", LINKS[k], model.link_index(LINKS[k]))?;
+            let (joint, link) = (named(k, JOINTS[k]), named(k, LINKS[k]));
+            joints[k] = find("joint", &joint, model.joint_index(&joint))?;
+            links[k] = find("link", &link, model.link_index(&link))?;
         }
-        let frame = |name: &str| find("frame", name, model.frame_index(name));
+        let frame = |name: &str| {
+            let name = format!("{name}{suffix}");
+            find("frame", &name, model.frame_index(&name))
+        };
         let lp = |name: &str| {
+            let name = format!("{name}{suffix}");
             find(
                 "loop",
-                name,
+                &name,
                 model.loops.iter().position(|l| l.name == name),
             )
         };
@@ -137,13 +156,13 @@ impl Linkage {
         for (name, p) in [("rocker_C", c), ("shank_E", e)] {
             let q = at_frame(name)?;
             if len(sub(p, q)) > 1e-6 {
-                return Err(err(format!("frame '{name}' is {:.3} mm from its pin at q = 0: the loops must close at heel strike", 1e3 * len(sub(p, q)))));
+                return Err(err(format!("frame '{name}{suffix}' is {:.3} mm from its pin at q = 0: the loops must close at heel strike", 1e3 * len(sub(p, q)))));
             }
         }
         if len(g) > 1e-9 {
-            return Err(err(
-                "hip_joint must be at the world origin (the hip G)".into()
-            ));
+            return Err(err(format!(
+                "hip_joint{suffix} must be at the world origin (the hip G)"
+            )));
         }
         let sign = match model.joints[joints[0]].kind {
             crate::model::JointKind::Revolute { planar_sign } => planar_sign,
@@ -305,5 +324,77 @@ impl Linkage {
     /// The pose at crank coordinate q.
     pub fn pose(&self, q: f64) -> Option<Pose> {
         self.design.pose(self.crank_angle(q))
+    }
+}
+
+impl Linkage {
+    /// The same linkage without the crank's body (its mass and inertia 0): a side of the
+    /// bilateral trainer whose crank the other side's model carries ([`Shaft`]).
+    pub fn without_crank(&self) -> Linkage {
+        let mut l = self.clone();
+        l.bodies[0] = Body {
+            mass_kg: 0.0,
+            inertia_kgm2: 0.0,
+            com_in_pins: [0.0, 0.0],
+        };
+        l
+    }
+}
+
+/// What the crank motor turns: the one-leg trainer's linkage, or the bilateral trainer's two
+/// on one crank. Its 1-DOF model is their sum in the crank coordinate q,
+///
+/// I(q) = I_R(q) + I_L(q), V(q) = V_R(q) + V_L(q) (and I′, V′ likewise),
+///
+/// where the left side, the same design a phase φ behind, is I_L(q) = I_R(q − φ) but for the
+/// crank's body: the right side's model carries the crank (both arms and the rotor), the
+/// left's none ([`Linkage::without_crank`]). With φ = π (the paper's half a cycle),
+/// I(q) = I_R(q) + I_R(q + π) less the crank counted once.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Shaft {
+    /// The linkages on the crank: one, or the right then the left (without the crank).
+    pub sides: Vec<Linkage>,
+}
+
+impl Shaft {
+    /// The one-leg trainer's crank.
+    pub fn one(linkage: Linkage) -> Shaft {
+        Shaft {
+            sides: vec![linkage],
+        }
+    }
+
+    /// Reduced inertia I(q) (kg·m²), its slope I′(q) and the gravity torque V′(q) (N·m),
+    /// summed over the sides.
+    pub fn reduced(&self, q: f64) -> Option<(f64, f64, f64)> {
+        let mut sum = self.sides.first()?.reduced(q)?;
+        for side in &self.sides[1..] {
+            let (i, di, dv) = side.reduced(q)?;
+            sum = (sum.0 + i, sum.1 + di, sum.2 + dv);
+        }
+        Some(sum)
+    }
+
+    /// Crank acceleration (rad/s²) under crank torque `tau` (N·m).
+    pub fn acceleration(&self, q: f64, qd: f64, tau: f64) -> Option<f64> {
+        let (i, di, dv) = self.reduced(q)?;
+        Some((tau - 0.5 * di * qd * qd - dv) / i)
+    }
+
+    /// The torque (N·m) that gives crank acceleration `qdd` at (q, q̇): the model's T_rob
+    /// for every side at once.
+    pub fn torque(&self, q: f64, qd: f64, qdd: f64) -> Option<f64> {
+        let (i, di, dv) = self.reduced(q)?;
+        Some(i * qdd + 0.5 * di * qd * qd + dv)
+    }
+
+    /// Kinetic and potential energy (J) at (q, q̇), summed over the sides.
+    pub fn energy(&self, q: f64, qd: f64) -> Option<(f64, f64)> {
+        let mut sum = (0.0, 0.0);
+        for side in &self.sides {
+            let (k, v) = side.energy(q, qd)?;
+            sum = (sum.0 + k, sum.1 + v);
+        }
+        Some(sum)
     }
 }

@@ -12,7 +12,7 @@ use crate::trace::style::{self, rgb};
 use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, StaticStrips, Trace, TrackId};
 
 /// The path of one of the recording's entities, under the robot's name.
-fn entity(path: &str) -> String {
+pub(super) fn entity(path: &str) -> String {
     format!("{NAME}/{path}")
 }
 
@@ -142,37 +142,7 @@ impl Recorder {
             &[style::INK],
             &[0.012],
         );
-        let d = &setup.linkage.design;
-        t.statics.push(StaticPoints {
-            path: entity("ground"),
-            points: vec![d.a, d.b, [0.0, 0.0]],
-            labels: vec!["A (crank motor)".into(), "B".into(), "G (hip)".into()],
-            color: style::DARK_GREY,
-            radius_m: 0.02,
-        });
-        // The frame that holds the ground pivots, and the treadmill under the ankle's path
-        // (which also gives the view its extent).
-        let ankles: Vec<[f64; 2]> = (0..360)
-            .filter_map(|i| setup.linkage.pose(std::f64::consts::TAU * i as f64 / 360.0))
-            .map(|p| p.k)
-            .collect();
-        let (x0, x1, y0) = ankles
-            .iter()
-            .fold((0.0f64, 0.0f64, 0.0f64), |(a, b, c), k| {
-                (a.min(k[0]), b.max(k[0]), c.min(k[1]))
-            });
-        t.static_strips.push(StaticStrips {
-            path: entity("frame"),
-            strips: vec![vec![d.a, [0.0, 0.0], d.b, d.a]],
-            color: rgb(110, 110, 110),
-            radius_m: 0.006,
-        });
-        t.static_strips.push(StaticStrips {
-            path: entity("treadmill"),
-            strips: vec![vec![[x0 - 0.2, y0 - 0.02], [x1 + 0.2, y0 - 0.02]]],
-            color: rgb(140, 110, 80),
-            radius_m: 0.015,
-        });
+        statics(&mut t, setup);
         let human = setup.human.as_ref().map(|_| HumanTracks {
             leg: t.add_track(
                 &entity("human_leg"),
@@ -257,22 +227,10 @@ impl Recorder {
             t.push_points(*id, pts);
         }
         // The normative leg at this gait phase: thigh and shank of the links' lengths.
-        let d = &setup.linkage.design;
-        let (th, kn) = s.normative;
-        let knee = [d.thigh_m * th.sin(), -d.thigh_m * th.cos()];
-        let sh = th - kn;
-        let ankle = [
-            knee[0] + d.shank_hk_m * sh.sin(),
-            knee[1] - d.shank_hk_m * sh.cos(),
-        ];
-        t.push_points(self.ghost, &[[0.0, 0.0], knee, ankle]);
+        t.push_points(self.ghost, &normative_leg(setup, s.normative));
         t.push_points(self.pins, &[p.a, p.b, p.g, p.d, p.c, p.e, p.h, p.k]);
         if let (Some(h), Some(tr)) = (&s.human, &self.human) {
-            let ankle = [
-                h.knee[0] + h.ankle_m * h.shank_angle.sin(),
-                h.knee[1] - h.ankle_m * h.shank_angle.cos(),
-            ];
-            t.push_points(tr.leg, &[h.hip, h.knee, ankle]);
+            t.push_points(tr.leg, &human_leg(h));
             let b = h.braces;
             t.push_points(tr.braces, &[b[0][0], b[0][1], b[1][0], b[1][1]]);
             t.push(tr.hip, deg(h.leg[0]));
@@ -290,6 +248,63 @@ impl Recorder {
             t.push(tr.assistance[1], h.effort);
         }
     }
+}
+
+/// What never moves: the ground pivots, the frame that holds them, and the treadmill under
+/// the ankle's path (which also gives the view its extent).
+pub(super) fn statics(t: &mut Trace, setup: &Setup) {
+    let d = &setup.linkage.design;
+    t.statics.push(StaticPoints {
+        path: entity("ground"),
+        points: vec![d.a, d.b, [0.0, 0.0]],
+        labels: vec!["A (crank motor)".into(), "B".into(), "G (hip)".into()],
+        color: style::DARK_GREY,
+        radius_m: 0.02,
+    });
+    let ankles: Vec<[f64; 2]> = (0..360)
+        .filter_map(|i| setup.linkage.pose(std::f64::consts::TAU * i as f64 / 360.0))
+        .map(|p| p.k)
+        .collect();
+    let (x0, x1, y0) = ankles
+        .iter()
+        .fold((0.0f64, 0.0f64, 0.0f64), |(a, b, c), k| {
+            (a.min(k[0]), b.max(k[0]), c.min(k[1]))
+        });
+    t.static_strips.push(StaticStrips {
+        path: entity("frame"),
+        strips: vec![vec![d.a, [0.0, 0.0], d.b, d.a]],
+        color: rgb(110, 110, 110),
+        radius_m: 0.006,
+    });
+    t.static_strips.push(StaticStrips {
+        path: entity("treadmill"),
+        strips: vec![vec![[x0 - 0.2, y0 - 0.02], [x1 + 0.2, y0 - 0.02]]],
+        color: rgb(140, 110, 80),
+        radius_m: 0.015,
+    });
+}
+
+/// The normative leg at gait phase (thigh, knee) `normative`: hip, knee and ankle of a thigh
+/// and shank of the links' lengths.
+pub(super) fn normative_leg(setup: &Setup, normative: (f64, f64)) -> [[f64; 2]; 3] {
+    let d = &setup.linkage.design;
+    let (th, kn) = normative;
+    let knee = [d.thigh_m * th.sin(), -d.thigh_m * th.cos()];
+    let sh = th - kn;
+    let ankle = [
+        knee[0] + d.shank_hk_m * sh.sin(),
+        knee[1] - d.shank_hk_m * sh.cos(),
+    ];
+    [[0.0, 0.0], knee, ankle]
+}
+
+/// The strapped-in leg's hip, knee and ankle.
+pub(super) fn human_leg(h: &HumanSample) -> [[f64; 2]; 3] {
+    let ankle = [
+        h.knee[0] + h.ankle_m * h.shank_angle.sin(),
+        h.knee[1] - h.ankle_m * h.shank_angle.cos(),
+    ];
+    [h.hip, h.knee, ankle]
 }
 
 /// The views: the linkage beside the leg's angles and the crank's plots; with a human, the

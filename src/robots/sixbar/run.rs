@@ -5,18 +5,29 @@
 //! the pins' positions, crank speed from the engine's joint rate. At the loop's sample
 //! instants (every `metrics.sample_period_s`) it records the trace and the estimator's
 //! training rows.
+//!
+//! On the bilateral trainer the plant has a side per linkage (right, then left), each with
+//! its pins, loop gaps and strapped-in leg; the one motor turns both, the one encoder reads
+//! the crank, and each leg's load cells are read (their noise drawn from the one sensor
+//! stream, the right's then the left's); the metrics are the crank's and each side's
+//! ([`super::bilateral_metrics`]).
 
+use super::bilateral_metrics::{BilateralAccumulator, BilateralInstant};
+use super::bilateral_recording::{BilateralRecorder, BilateralSample};
 use super::controller::{Command, Controller, Sensors};
-use super::estimator::Estimator;
+use super::estimator::{self, Estimator};
 use super::geometry::{Design, Pose};
 use super::human::Human;
 use super::metrics::{Accumulator, Instant};
+use super::model::Linkage;
 use super::recording::{HumanSample, Recorder, Sample};
 use super::setup::Setup;
+use super::urdf::SIDE_SUFFIXES;
 use crate::cosim::noise::{stream, Gaussian};
 use crate::cosim::{self, ControlInstant, Flow, JointState, Plant};
 use crate::error::{Error, Result};
 use crate::linkage::transmission_angle;
+use crate::model::PlanarModel;
 use crate::physics::force::BushingState;
 use crate::physics::World;
 use crate::robots::RunOutput;
@@ -30,15 +41,16 @@ pub(super) struct PinFrames {
 }
 
 impl PinFrames {
-    pub(super) fn new(setup: &Setup) -> Result<PinFrames> {
-        let m = &setup.model;
+    /// The pins of `linkage` in `model`, its frames' names ending in `suffix`.
+    pub(super) fn new(model: &PlanarModel, linkage: &Linkage, suffix: &str) -> Result<PinFrames> {
         let f = |n: &str| {
-            m.frame_index(n).ok_or_else(|| Error::Urdf {
-                file: m.source.clone(),
+            let n = format!("{n}{suffix}");
+            model.frame_index(&n).ok_or_else(|| Error::Urdf {
+                file: model.source.clone(),
                 message: format!("the six-bar needs a frame named '{n}'"),
             })
         };
-        let l = setup.linkage.index.links;
+        let l = linkage.index.links;
         Ok(PinFrames {
             links: [l[0], l[2], l[3], l[1], l[4]],
             frames: [f("coupler_C")?, f("coupler_E")?, f("ankle")?],
@@ -64,22 +76,22 @@ impl PinFrames {
 /// What a run with a human records for the estimator's training, one row per trace sample
 /// (every `metrics.sample_period_s`): the controller's inputs as it saw them, Eq. 12's target
 /// and the truth.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct TrainingRow {
-    /// h's inputs: F_sh, F_th (load cells, N), crank angle in the cycle (rad), the controller's
-    /// crank speed (rad/s).
-    pub inputs: [f64; 4],
+    /// h's inputs: F_sh, F_th (load cells, N; on the bilateral trainer the right's then the
+    /// left's), crank angle in the cycle (rad), the controller's crank speed (rad/s): as
+    /// [`estimator::input_names`].
+    pub inputs: Vec<f64>,
     /// τ_motor − τ_r (Eq. 12): the applied motor torque less the empty robot's model torque
     /// at the controller's crank state, N·m.
     pub target_nm: f64,
-    /// The true human torque at the crank (the braces' virtual work), N·m.
+    /// The true human torque at the crank (the braces' virtual work, both legs'), N·m.
     pub truth_nm: f64,
 }
 
-/// The strapped-in human's share of the plant: the braces' last states, the load cells.
+/// A strapped-in leg's share of the plant: the braces' last states, the load cells.
 struct HumanPlant<'a> {
     human: &'a Human,
-    noise: Gaussian,
     braces: [BushingState; 2],
     /// Load cells as read (F_th, F_sh), N.
     cells: [f64; 2],
@@ -90,38 +102,38 @@ struct HumanPlant<'a> {
     leg: [f64; 2],
 }
 
-/// What the engine shows at a control instant, measured on its bodies.
+/// One linkage on the crank and the leg strapped into it.
+struct SidePlant<'a> {
+    linkage: &'a Linkage,
+    /// How far the side's gait cycle lags the crank's, a fraction.
+    phase: f64,
+    pins: PinFrames,
+    gaps: [f64; 2],
+    human: Option<HumanPlant<'a>>,
+}
+
+/// What the engine shows of a side at a control instant, measured on its bodies.
 struct Measured {
     pins: Pose,
     /// The thigh and knee link angles, rad.
     leg_angles: (f64, f64),
-    /// Normative thigh and knee at the crank's gait phase, rad.
+    /// Normative thigh and knee at the side's gait phase, rad.
     normative: (f64, f64),
     /// Transmission angles at C and H, rad.
     transmission: [f64; 2],
 }
 
-struct SixbarPlant<'a> {
-    setup: &'a Setup,
-    pins: PinFrames,
-    crank: usize,
-    counts: f64,
-    applied_nm: f64,
-    acc: Accumulator,
-    rec: Option<Recorder>,
-    gaps: [f64; 2],
-    human: Option<HumanPlant<'a>>,
-    /// Delivers the true human torque to the controller (its estimator is the truth).
-    oracle: bool,
-    rows: Option<Vec<TrainingRow>>,
-}
+impl SidePlant<'_> {
+    /// The side's gait fraction at crank coordinate `crank` (not wrapped).
+    fn fraction(&self, crank: f64) -> f64 {
+        crank / TAU - self.phase
+    }
 
-impl SixbarPlant<'_> {
-    fn measure(&self, world: &World, crank: f64) -> Measured {
+    fn measure(&self, setup: &Setup, world: &World, crank: f64) -> Measured {
         let pins = self.pins.read(world);
         Measured {
             leg_angles: Design::leg_angles(&pins),
-            normative: self.setup.gait.at(crank / TAU),
+            normative: setup.gait.at(self.fraction(crank)),
             transmission: [
                 transmission_angle(pins.d, pins.c, pins.b),
                 transmission_angle(pins.g, pins.h, pins.e),
@@ -130,38 +142,174 @@ impl SixbarPlant<'_> {
         }
     }
 
-    /// The instant's figures for the metrics.
-    fn figures(&self, state: &JointState, m: &Measured, cmd: &Command) -> Instant {
-        let q = state.q[self.crank];
+    /// The side's figures at an instant: the crank's, with its own link and leg errors.
+    fn figures(&self, mut k: Instant, m: &Measured) -> Instant {
         let (thigh, knee) = m.leg_angles;
         let (t_ref, k_ref) = m.normative;
-        let mut k = Instant {
-            crank_rad: q,
-            speed_radps: state.qd[self.crank],
-            torque_nm: self.applied_nm,
-            model_torque_nm: cmd.feedforward_nm,
-            link_err_rad: [thigh - t_ref, knee - k_ref],
-            ..Instant::default()
-        };
+        k.link_err_rad = [thigh - t_ref, knee - k_ref];
         if let Some(h) = &self.human {
             k.brace_n = h.forces;
-            k.human_nm = [h.truth_nm, cmd.human_estimate_nm];
             k.human_err_rad = [h.leg[0] - t_ref, h.leg[1] - k_ref];
         }
         k
     }
 
+    /// Reads the braces on the engine and the load cells (their noise from `noise`).
+    fn sense(&mut self, world: &World, state: &JointState, q: f64, noise: &mut Gaussian) {
+        let Some(h) = &mut self.human else {
+            return;
+        };
+        h.braces = h.human.braces.each_ref().map(|b| b.bushing.state(world));
+        // The setup checked that the linkage assembles over the turn; were the engine's
+        // crank ever where it does not, the last directions would stand.
+        if let Some(k) = self.linkage.kinematics(q) {
+            h.forces = h.human.load_cell_forces(&h.braces, &k);
+            h.truth_nm = h.human.torque_at_crank(&h.braces, &k);
+        }
+        let sd = h.human.noise_n;
+        h.cells = h.forces.map(|f| noise.add(f, sd));
+        h.leg = h.human.joints.map(|j| state.q[j]);
+    }
+
+    /// The leg's joint torques and its braces, for this physics step.
+    fn actuate(&self, world: &mut World, state: &JointState, crank: usize, t_s: f64) {
+        let Some(h) = &self.human else {
+            return;
+        };
+        let human = h.human;
+        let (q, qd) = (
+            human.joints.map(|j| state.q[j]),
+            human.joints.map(|j| state.qd[j]),
+        );
+        let tau = human.walker.torques(
+            q,
+            qd,
+            self.fraction(state.q[crank]).rem_euclid(1.0),
+            state.qd[crank] / TAU,
+            human.section.effort_at(t_s),
+        );
+        for (j, t) in human.joints.iter().zip(tau) {
+            world.apply_joint_effort(*j, t);
+        }
+        human.apply_braces(world);
+    }
+
+    /// What the recording shows of the leg.
+    fn human_sample(&self, world: &World, t_s: f64) -> Option<HumanSample> {
+        self.human.as_ref().map(|h| HumanSample {
+            hip: world.link_pose(h.human.links[0]).translation,
+            knee: world.link_pose(h.human.links[1]).translation,
+            ankle_m: h.human.walker.leg.shank.length_m,
+            shank_angle: world.link_pose(h.human.links[1]).angle,
+            leg: h.leg,
+            cells: h.cells,
+            forces: h.forces,
+            truth_nm: h.truth_nm,
+            effort: h.human.section.effort_at(t_s),
+            braces: h.braces.map(|b| b.points),
+        })
+    }
+}
+
+/// The run's figures: the one-leg trainer's, or the bilateral's.
+enum Figures {
+    One(Accumulator),
+    Two(Box<BilateralAccumulator>),
+}
+
+/// The recording: the one-leg trainer's, or the bilateral's.
+enum Rec {
+    One(Recorder),
+    Two(BilateralRecorder),
+}
+
+struct SixbarPlant<'a> {
+    setup: &'a Setup,
+    crank: usize,
+    counts: f64,
+    applied_nm: f64,
+    sides: Vec<SidePlant<'a>>,
+    /// The load cells' noise, every leg's from the one sensor stream.
+    noise: Gaussian,
+    figures: Figures,
+    rec: Option<Rec>,
+    /// Delivers the true human torque to the controller (its estimator is the truth).
+    oracle: bool,
+    rows: Option<Vec<TrainingRow>>,
+}
+
+impl SixbarPlant<'_> {
+    /// The true human torque at the crank, both legs' (N·m).
+    fn truth_nm(&self) -> f64 {
+        self.sides
+            .iter()
+            .filter_map(|s| s.human.as_ref())
+            .map(|h| h.truth_nm)
+            .sum()
+    }
+
+    /// The instant's crank figures.
+    fn crank_figures(&self, state: &JointState, cmd: &Command) -> Instant {
+        let mut k = Instant {
+            crank_rad: state.q[self.crank],
+            speed_radps: state.qd[self.crank],
+            torque_nm: self.applied_nm,
+            model_torque_nm: cmd.feedforward_nm,
+            ..Instant::default()
+        };
+        if self.sides[0].human.is_some() {
+            k.human_nm = [self.truth_nm(), cmd.human_estimate_nm];
+        }
+        k
+    }
+
+    /// The instant's figures into the metrics.
+    fn take(&mut self, state: &JointState, measured: &[Measured], cmd: &Command) {
+        let crank = self.crank_figures(state, cmd);
+        match &mut self.figures {
+            Figures::One(acc) => {
+                let k = self.sides[0].figures(crank, &measured[0]);
+                acc.instant(k, measured[0].transmission);
+            }
+            Figures::Two(acc) => {
+                let side = |i: usize| {
+                    let s: &SidePlant = &self.sides[i];
+                    let mut k = s.figures(crank, &measured[i]);
+                    k.human_nm = [s.human.as_ref().map_or(0.0, |h| h.truth_nm), 0.0];
+                    k
+                };
+                let hip = |i: usize| self.sides[i].human.as_ref().map_or(0.0, |h| h.leg[0]);
+                acc.instant(BilateralInstant {
+                    crank,
+                    sides: [side(0), side(1)],
+                    transmission_rad: [measured[0].transmission, measured[1].transmission],
+                    thigh_rad: [measured[0].leg_angles.0, measured[1].leg_angles.0],
+                    hip_rad: [hip(0), hip(1)],
+                });
+            }
+        }
+    }
+
     /// A training row from what the controller saw and did.
     fn training_row(&mut self, sensors: &Sensors, cmd: &Command) {
-        if let (Some(rows), Some(h)) = (&mut self.rows, &self.human) {
+        if self.sides[0].human.is_none() {
+            return;
+        }
+        let truth_nm = self.truth_nm();
+        let (cells, crank, speed) = (
+            sensors.load_cells_n,
+            sensors.crank_rad,
+            cmd.speed_estimate_radps,
+        );
+        let inputs = match self.sides.len() {
+            1 => estimator::inputs(cells[0], crank, speed).to_vec(),
+            _ => estimator::bilateral_inputs(cells, crank, speed).to_vec(),
+        };
+        if let Some(rows) = &mut self.rows {
             rows.push(TrainingRow {
-                inputs: super::estimator::inputs(
-                    sensors.load_cells_n,
-                    sensors.crank_rad,
-                    cmd.speed_estimate_radps,
-                ),
+                inputs,
                 target_nm: self.applied_nm - cmd.feedforward_nm,
-                truth_nm: h.truth_nm,
+                truth_nm,
             });
         }
     }
@@ -171,44 +319,59 @@ impl SixbarPlant<'_> {
         &self,
         trace: &mut Trace,
         world: &World,
-        state: &JointState,
-        at: ControlInstant,
-        m: &Measured,
+        (state, at): (&JointState, ControlInstant),
+        measured: &[Measured],
         cmd: &Command,
     ) {
-        let Some(rec) = &self.rec else {
-            return;
-        };
-        rec.sample(
-            trace,
-            self.setup,
-            &Sample {
-                t: at.t_s,
-                step: at.step as i64,
-                pins: m.pins,
-                crank: state.q[self.crank],
-                speed: state.qd[self.crank],
-                thigh: m.leg_angles.0,
-                knee: m.leg_angles.1,
-                normative: m.normative,
-                cmd,
-                applied_nm: self.applied_nm,
-                gaps_m: self.gaps,
-                transmission: m.transmission,
-                human: self.human.as_ref().map(|h| HumanSample {
-                    hip: world.link_pose(h.human.links[0]).translation,
-                    knee: world.link_pose(h.human.links[1]).translation,
-                    ankle_m: h.human.walker.leg.shank.length_m,
-                    shank_angle: world.link_pose(h.human.links[1]).angle,
-                    leg: h.leg,
-                    cells: h.cells,
-                    forces: h.forces,
-                    truth_nm: h.truth_nm,
-                    effort: h.human.section.effort_at(at.t_s),
-                    braces: h.braces.map(|b| b.points),
-                }),
-            },
-        );
+        let (crank, speed) = (state.q[self.crank], state.qd[self.crank]);
+        match &self.rec {
+            None => {}
+            Some(Rec::One(rec)) => {
+                let m = &measured[0];
+                rec.sample(
+                    trace,
+                    self.setup,
+                    &Sample {
+                        t: at.t_s,
+                        step: at.step as i64,
+                        pins: m.pins,
+                        crank,
+                        speed,
+                        thigh: m.leg_angles.0,
+                        knee: m.leg_angles.1,
+                        normative: m.normative,
+                        cmd,
+                        applied_nm: self.applied_nm,
+                        gaps_m: self.sides[0].gaps,
+                        transmission: m.transmission,
+                        human: self.sides[0].human_sample(world, at.t_s),
+                    },
+                );
+            }
+            Some(Rec::Two(rec)) => rec.sample(
+                trace,
+                self.setup,
+                &BilateralSample {
+                    t: at.t_s,
+                    step: at.step as i64,
+                    speed,
+                    cmd,
+                    applied_nm: self.applied_nm,
+                    sides: std::array::from_fn(|i| {
+                        let (s, m) = (&self.sides[i], &measured[i]);
+                        super::bilateral_recording::SideSample {
+                            pins: m.pins,
+                            fraction: s.fraction(crank),
+                            leg_angles: m.leg_angles,
+                            normative: m.normative,
+                            gaps_m: s.gaps,
+                            transmission: m.transmission,
+                            human: s.human_sample(world, at.t_s),
+                        }
+                    }),
+                },
+            ),
+        }
     }
 }
 
@@ -219,22 +382,14 @@ impl Plant for SixbarPlant<'_> {
     fn sense(&mut self, world: &World, state: &JointState, at: ControlInstant) -> Sensors {
         let step = TAU / self.counts;
         let q = state.q[self.crank];
-        let mut load_cells_n = [0.0; 2];
-        let mut truth = None;
-        if let Some(h) = &mut self.human {
-            h.braces = h.human.braces.each_ref().map(|b| b.bushing.state(world));
-            // The setup checked that the linkage assembles over the turn; were the engine's
-            // crank ever where it does not, the last directions would stand.
-            if let Some(k) = self.setup.linkage.kinematics(q) {
-                h.forces = h.human.load_cell_forces(&h.braces, &k);
-                h.truth_nm = h.human.torque_at_crank(&h.braces, &k);
+        let mut load_cells_n = [[0.0; 2]; 2];
+        for (i, side) in self.sides.iter_mut().enumerate() {
+            side.sense(world, state, q, &mut self.noise);
+            if let Some(h) = &side.human {
+                load_cells_n[i] = h.cells;
             }
-            let noise = h.human.noise_n;
-            h.cells = h.forces.map(|f| h.noise.add(f, noise));
-            h.leg = h.human.joints.map(|j| state.q[j]);
-            load_cells_n = h.cells;
-            truth = self.oracle.then_some(h.truth_nm);
         }
+        let truth = (self.oracle && self.sides[0].human.is_some()).then(|| self.truth_nm());
         Sensors {
             t_s: at.t_s,
             crank_rad: (q / step).round() * step,
@@ -254,13 +409,17 @@ impl Plant for SixbarPlant<'_> {
     ) -> Result<Flow> {
         let peak = self.setup.file.motor.peak_torque_nm;
         self.applied_nm = cmd.torque_nm.clamp(-peak, peak);
-        let m = self.measure(world, state.q[self.crank]);
-        let figures = self.figures(state, &m, cmd);
-        self.acc.instant(figures, m.transmission);
+        let q = state.q[self.crank];
+        let measured: Vec<Measured> = self
+            .sides
+            .iter()
+            .map(|s| s.measure(self.setup, world, q))
+            .collect();
+        self.take(state, &measured, cmd);
         if at.sample {
             self.training_row(sensors, cmd);
             if let Some(t) = trace {
-                self.record(t, world, state, at, &m, cmd);
+                self.record(t, world, (state, at), &measured, cmd);
             }
         }
         Ok(Flow::Continue)
@@ -275,35 +434,28 @@ impl Plant for SixbarPlant<'_> {
         t_s: f64,
     ) {
         world.apply_joint_effort(self.crank, self.applied_nm);
-        if let Some(h) = &self.human {
-            let human = h.human;
-            let (q, qd) = (
-                human.joints.map(|j| state.q[j]),
-                human.joints.map(|j| state.qd[j]),
-            );
-            let crank = state.q[self.crank];
-            let tau = human.walker.torques(
-                q,
-                qd,
-                (crank / TAU).rem_euclid(1.0),
-                state.qd[self.crank] / TAU,
-                human.section.effort_at(t_s),
-            );
-            for (j, t) in human.joints.iter().zip(tau) {
-                world.apply_joint_effort(*j, t);
-            }
-            human.apply_braces(world);
+        for side in &self.sides {
+            side.actuate(world, state, self.crank, t_s);
         }
     }
 
     fn stepped(&mut self, world: &World, _state: &JointState, _step: u64, _t_s: f64) {
-        for i in 0..2 {
-            self.gaps[i] = world.loop_gap_m(self.setup.linkage.index.loops[i]);
-            self.acc.gap(self.gaps[i]);
-        }
-        if let Some(h) = &self.human {
-            for b in &h.human.braces {
-                self.acc.stretch(b.bushing.state(world).stretch_length_m());
+        for (n, side) in self.sides.iter_mut().enumerate() {
+            for i in 0..2 {
+                side.gaps[i] = world.loop_gap_m(side.linkage.index.loops[i]);
+                match &mut self.figures {
+                    Figures::One(acc) => acc.gap(side.gaps[i]),
+                    Figures::Two(acc) => acc.gap(n, side.gaps[i]),
+                }
+            }
+            if let Some(h) = &side.human {
+                for b in &h.human.braces {
+                    let stretch = b.bushing.state(world).stretch_length_m();
+                    match &mut self.figures {
+                        Figures::One(acc) => acc.stretch(stretch),
+                        Figures::Two(acc) => acc.stretch(n, stretch),
+                    }
+                }
             }
         }
     }
@@ -321,6 +473,76 @@ impl Setup {
         self.run_with(false, None, true)
     }
 
+    /// The plant's sides: the linkage (on the bilateral trainer the right) and the left.
+    fn side_plants<'a>(&'a self, world: &World) -> Result<Vec<SidePlant<'a>>> {
+        Ok(match &self.left {
+            None => vec![self.side_plant(world, (&self.linkage, self.human.as_ref()), 0.0, "")?],
+            Some(left) => vec![
+                self.side_plant(
+                    world,
+                    (&self.linkage, self.human.as_ref()),
+                    0.0,
+                    SIDE_SUFFIXES[0],
+                )?,
+                self.side_plant(
+                    world,
+                    (&left.linkage, self.left_human.as_ref()),
+                    left.phase,
+                    SIDE_SUFFIXES[1],
+                )?,
+            ],
+        })
+    }
+
+    /// One side of the plant: its linkage and leg, the leg's phase lag, its names' suffix.
+    fn side_plant<'a>(
+        &'a self,
+        world: &World,
+        (linkage, human): (&'a Linkage, Option<&'a Human>),
+        phase: f64,
+        suffix: &str,
+    ) -> Result<SidePlant<'a>> {
+        Ok(SidePlant {
+            linkage,
+            phase,
+            pins: PinFrames::new(&self.model, linkage, suffix)?,
+            gaps: linkage.index.loops.map(|l| world.loop_gap_m(l)),
+            human: human.map(|human| HumanPlant {
+                human,
+                braces: human.braces.each_ref().map(|b| b.bushing.state(world)),
+                cells: [0.0; 2],
+                forces: [0.0; 2],
+                truth_nm: 0.0,
+                leg: [0.0; 2],
+            }),
+        })
+    }
+
+    /// The plant's figures and recording.
+    fn observers(&self, record: bool) -> (Figures, Option<(Rec, Trace)>) {
+        let (skip, human, est) = (
+            self.file.metrics.skip_cycles,
+            self.human.is_some(),
+            self.estimator.is_some(),
+        );
+        match self.left {
+            None => (
+                Figures::One(Accumulator::new(skip, human, est)),
+                record.then(|| {
+                    let (r, t) = Recorder::declare(self);
+                    (Rec::One(r), t)
+                }),
+            ),
+            Some(_) => (
+                Figures::Two(Box::new(BilateralAccumulator::new(skip, human, est))),
+                record.then(|| {
+                    let (r, t) = BilateralRecorder::declare(self);
+                    (Rec::Two(r), t)
+                }),
+            ),
+        }
+    }
+
     fn run_with(
         &self,
         keep_trace: bool,
@@ -331,42 +553,24 @@ impl Setup {
         let (q0, qd0) = self.initial_state();
         world.set_state(&q0, &qd0)?;
         let crank = self.linkage.index.joints[0];
-        let (rec, trace) = match keep_trace || sink.is_some() {
-            true => {
-                let (r, t) = Recorder::declare(self);
-                (Some(r), Some(t))
-            }
-            false => (None, None),
-        };
+        let (figures, observed) = self.observers(keep_trace || sink.is_some());
+        let (rec, trace) = observed.map_or((None, None), |(r, t)| (Some(r), Some(t)));
         let f = &self.file;
         let mut plant = SixbarPlant {
             setup: self,
-            pins: PinFrames::new(self)?,
             crank,
             counts: f.sensors.encoder_counts_per_turn,
             applied_nm: 0.0,
-            acc: Accumulator::new(
-                f.metrics.skip_cycles,
-                self.human.is_some(),
-                self.estimator.is_some(),
-            ),
+            sides: self.side_plants(&world)?,
+            noise: Gaussian::new(f.scenario.seed, stream::SENSORS),
+            figures,
             rec,
-            gaps: self.linkage.index.loops.map(|l| world.loop_gap_m(l)),
-            human: self.human.as_ref().map(|human| HumanPlant {
-                human,
-                noise: Gaussian::new(f.scenario.seed, stream::SENSORS),
-                braces: human.braces.each_ref().map(|b| b.bushing.state(&world)),
-                cells: [0.0; 2],
-                forces: [0.0; 2],
-                truth_nm: 0.0,
-                leg: [0.0; 2],
-            }),
             oracle: matches!(self.estimator, Some(Estimator::Truth)),
             rows: collect.then(Vec::new),
         };
         let mut controller = Controller::new(
             &f.controller,
-            self.linkage.clone(),
+            self.shaft(),
             q0[crank],
             qd0[crank],
             f.sensors.speed_filter_s,
@@ -381,10 +585,13 @@ impl Setup {
             trace,
             sink,
         )?;
-        let metrics = plant.acc.finish();
+        let (metrics, per_cycle) = match &plant.figures {
+            Figures::One(acc) => (acc.finish(), acc.per_cycle()),
+            Figures::Two(acc) => (acc.finish(), acc.per_cycle()),
+        };
         Ok((
             RunOutput {
-                per_cycle: plant.acc.per_cycle(),
+                per_cycle,
                 ..RunOutput::from_outcome(
                     &f.scenario,
                     super::NAME,

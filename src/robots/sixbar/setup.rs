@@ -1,13 +1,16 @@
 //! The six-bar's run scenario checked, with the model and the linkage it describes, the
 //! human strapped in and the estimator: every setting of the file checked here, nothing
-//! simulated yet.
+//! simulated yet. With `[bilateral]`, the bilateral trainer: both linkages on the one crank,
+//! and a leg strapped into each.
 
+use super::bilateral::{self, Left};
 use super::config::SixbarFile;
 use super::controller;
 use super::estimator::Estimator;
 use super::gait::Gait;
-use super::human::{Human, Sections};
-use super::model::Linkage;
+use super::human::{Human, LegSide, Sections};
+use super::model::{Linkage, Shaft};
+use super::urdf::SIDE_SUFFIXES;
 use crate::cosim::Schedule;
 use crate::error::Result;
 use crate::model::PlanarModel;
@@ -20,13 +23,18 @@ pub struct Setup {
     /// The planar model (the URDF's tree and loops; with a subject, their leg's too).
     pub model: PlanarModel,
     /// The linkage read from it: the truth's geometry and masses (the controller's estimate
-    /// is its own copy of the same, as a nominal model).
+    /// is its own copy of the same, as a nominal model); on the bilateral trainer, the right
+    /// side's.
     pub linkage: Linkage,
+    /// The bilateral trainer's left side, its linkage and its leg's phase (`[bilateral]`).
+    pub left: Option<Left>,
+    /// The left leg strapped in, on the bilateral trainer with a subject.
+    pub left_human: Option<Human>,
     /// Timing: the control period and, every `metrics.sample_period_s`, a sample.
     pub schedule: Schedule,
     /// The normative gait the link angles are judged against.
     pub gait: Gait,
-    /// The human strapped in, if there is one.
+    /// The human strapped in, if there is one (on the bilateral trainer, the right leg).
     pub human: Option<Human>,
     /// The human-torque estimator, if the controller uses one.
     pub estimator: Option<Estimator>,
@@ -42,8 +50,7 @@ impl Setup {
     pub fn new(scenario: &Scenario) -> Result<Setup> {
         let file: SixbarFile = scenario.parse()?;
         let robot = scenario.load_urdf("model.urdf", &file.model.urdf)?;
-        let linkage = Linkage::from_model(&robot, file.physics.gravity_mps2)
-            .map_err(|e| urdf_error(scenario, &file, e))?;
+        let (linkage, left) = linkages(scenario, &file, &robot)?;
         let schedule = Schedule::from_scenario(
             scenario,
             &file.physics,
@@ -62,12 +69,37 @@ impl Setup {
             "metrics.sample_period_s",
             file.metrics.sample_period_s,
         )?;
-        check_start(scenario, &file, &robot, &linkage)?;
+        check_start(scenario, &file, &robot, &linkage, left.as_ref())?;
         let gait = Gait::normative();
-        let (human, model) = strap_in(scenario, &file, robot, &linkage, &gait)?;
-        let estimator =
-            Estimator::from_scenario(scenario, file.estimator.as_ref(), human.is_some())?;
-        let initial = initial(&model, &linkage, human.as_ref(), &file).ok_or_else(|| {
+        let right = match &left {
+            Some(_) => LegSide {
+                suffix: SIDE_SUFFIXES[0],
+                phase: 0.0,
+            },
+            None => LegSide::ONLY,
+        };
+        let (human, model) = strap_in(scenario, &file, robot, (&linkage, right), &gait)?;
+        let (left_human, model) = match &left {
+            Some(l) => {
+                let side = LegSide {
+                    suffix: SIDE_SUFFIXES[1],
+                    phase: l.phase,
+                };
+                strap_in(scenario, &file, model, (&l.linkage, side), &gait)?
+            }
+            None => (None, model),
+        };
+        let estimator = Estimator::from_scenario(
+            scenario,
+            file.estimator.as_ref(),
+            human.is_some(),
+            left.as_ref().map(|l| l.phase),
+        )?;
+        let sides = [
+            Some((&linkage, human.as_ref())),
+            left.as_ref().map(|l| (&l.linkage, left_human.as_ref())),
+        ];
+        let initial = initial(&model, &sides, &file).ok_or_else(|| {
             scenario.error_at(
                 "initial.gait_pct",
                 format!(
@@ -80,6 +112,8 @@ impl Setup {
             file,
             model,
             linkage,
+            left,
+            left_human,
             schedule,
             gait,
             human,
@@ -91,6 +125,40 @@ impl Setup {
     /// The initial joint state from the position analysis (every joint, the model's order).
     pub fn initial_state(&self) -> (Vec<f64>, Vec<f64>) {
         self.initial.clone()
+    }
+
+    /// What the crank motor turns: the linkage, or on the bilateral trainer both (the 1-DOF
+    /// model the controller's feed-forward is, [`Shaft`]).
+    pub fn shaft(&self) -> Shaft {
+        match &self.left {
+            Some(l) => l.shaft(&self.linkage),
+            None => Shaft::one(self.linkage.clone()),
+        }
+    }
+}
+
+/// The linkage of the URDF (on the bilateral trainer, the right side's) and, with
+/// `[bilateral]`, the left side.
+fn linkages(
+    scenario: &Scenario,
+    file: &SixbarFile,
+    robot: &PlanarModel,
+) -> Result<(Linkage, Option<Left>)> {
+    match &file.bilateral {
+        Some(section) => {
+            let (right, left) = bilateral::read(scenario, file, robot, section)?;
+            Ok((right, Some(left)))
+        }
+        None if bilateral::is_bilateral(robot) => Err(urdf_error(
+            scenario,
+            file,
+            "the bilateral trainer's URDF (two linkages on one crank): a scenario for it needs a [bilateral] section",
+        )),
+        None => Ok((
+            Linkage::from_model(robot, file.physics.gravity_mps2)
+                .map_err(|e| urdf_error(scenario, file, e))?,
+            None,
+        )),
     }
 }
 
@@ -148,26 +216,29 @@ fn check_sensors_start_and_metrics(scenario: &Scenario, file: &SixbarFile) -> Re
     Ok(())
 }
 
-/// The linkage assembles at the start (`[initial]`), its loops closed to
-/// [`ASSEMBLY_TOLERANCE_M`].
+/// The linkage (on the bilateral trainer both) assembles at the start (`[initial]`), its
+/// loops closed to [`ASSEMBLY_TOLERANCE_M`].
 fn check_start(
     scenario: &Scenario,
     file: &SixbarFile,
     model: &PlanarModel,
     linkage: &Linkage,
+    left: Option<&Left>,
 ) -> Result<()> {
     let gait_pct = file.initial.gait_pct;
-    let q = linkage
-        .joint_positions(file.initial.crank_rad())
-        .ok_or_else(|| {
-            scenario.error_at(
-                "initial.gait_pct",
-                format!("the linkage does not assemble at initial.gait_pct = {gait_pct}"),
-            )
-        })?;
     let mut full = vec![0.0; model.ndofs()];
-    for (k, &j) in linkage.index.joints.iter().enumerate() {
-        full[j] = q[k];
+    for linkage in std::iter::once(linkage).chain(left.map(|l| &l.linkage)) {
+        let q = linkage
+            .joint_positions(file.initial.crank_rad())
+            .ok_or_else(|| {
+                scenario.error_at(
+                    "initial.gait_pct",
+                    format!("the linkage does not assemble at initial.gait_pct = {gait_pct}"),
+                )
+            })?;
+        for (k, &j) in linkage.index.joints.iter().enumerate() {
+            full[j] = q[k];
+        }
     }
     model
         .check_loops(
@@ -178,13 +249,14 @@ fn check_start(
         .map_err(|e| urdf_error(scenario, file, e))
 }
 
-/// The human of `[subject]` (with `[human]` and `[braces]`) strapped into the `robot`, and
-/// the model the run simulates: the robot's alone without a subject, else the two combined.
+/// The human of `[subject]` (with `[human]` and `[braces]`) strapped into the `robot`'s
+/// `linkage` as the leg `side`, and the model the run simulates: the robot's alone without a
+/// subject, else the two combined.
 fn strap_in(
     scenario: &Scenario,
     file: &SixbarFile,
     robot: PlanarModel,
-    linkage: &Linkage,
+    (linkage, side): (&Linkage, LegSide<'_>),
     gait: &Gait,
 ) -> Result<(Option<Human>, PlanarModel)> {
     let Some(subject) = &file.subject else {
@@ -208,34 +280,39 @@ fn strap_in(
         human: &human,
         braces: &braces,
         initial: &file.initial,
+        side,
     };
     let (human, model) = Human::resolve(scenario, &robot, linkage, gait, sections)?;
     Ok((Some(human), model))
 }
 
-/// Every joint's start (the model's order): the linkage's from the position analysis at
-/// `[initial]`, the strapped-in leg's along its links.
+/// A linkage on the crank and the leg strapped into it, if any.
+type SideRef<'a> = (&'a Linkage, Option<&'a Human>);
+
+/// Every joint's start (the model's order): each side's linkage's from the position analysis
+/// at `[initial]`, the strapped-in legs' along their links.
 fn initial(
     model: &PlanarModel,
-    linkage: &Linkage,
-    human: Option<&Human>,
+    sides: &[Option<SideRef<'_>>],
     file: &SixbarFile,
 ) -> Option<(Vec<f64>, Vec<f64>)> {
     let (q0, w0) = (file.initial.crank_rad(), file.initial.crank_speed_radps);
-    let (q, qd) = (
-        linkage.joint_positions(q0)?,
-        linkage.joint_velocities(q0, w0)?,
-    );
     let (mut fq, mut fqd) = (vec![0.0; model.ndofs()], vec![0.0; model.ndofs()]);
-    for (k, &j) in linkage.index.joints.iter().enumerate() {
-        fq[j] = q[k];
-        fqd[j] = qd[k];
-    }
-    if let Some(h) = human {
-        let (hq, hqd) = h.initial;
-        for i in 0..2 {
-            fq[h.joints[i]] = hq[i];
-            fqd[h.joints[i]] = hqd[i];
+    for (linkage, human) in sides.iter().flatten() {
+        let (q, qd) = (
+            linkage.joint_positions(q0)?,
+            linkage.joint_velocities(q0, w0)?,
+        );
+        for (k, &j) in linkage.index.joints.iter().enumerate() {
+            fq[j] = q[k];
+            fqd[j] = qd[k];
+        }
+        if let Some(h) = human {
+            let (hq, hqd) = h.initial;
+            for i in 0..2 {
+                fq[h.joints[i]] = hq[i];
+                fqd[h.joints[i]] = hqd[i];
+            }
         }
     }
     Some((fq, fqd))

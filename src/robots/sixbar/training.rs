@@ -18,10 +18,14 @@
 //! 4. **Beyond the paper.** The simulation knows the true human torque (the braces' virtual
 //!    work at the crank), so the test set's RMS error against the truth is reported too, and
 //!    both again on a held-out subject (a mass and height no training subject has).
+//!
+//! A collection scenario on the bilateral trainer (`[bilateral]`) gives rows of both legs'
+//! load cells and the crank's target (both legs' torque at the one motor): the network trained
+//! on them is the crank estimator, 6 → hidden → 1 ([`super::estimator::BILATERAL_INPUTS`]).
 
 use super::config::TrainingFile;
 pub use super::config::{Subject, TrainingSection};
-use super::estimator::INPUTS;
+use super::estimator::input_names;
 use super::run::TrainingRow;
 use crate::error::{Error, Result};
 use crate::nn::{Adam, Mlp};
@@ -194,10 +198,21 @@ fn mean_std(v: impl Iterator<Item = f64> + Clone) -> (f64, f64) {
     (m, if s > 0.0 { s } else { 1.0 })
 }
 
-/// Trains on `rows` as the module docs say; `progress` receives each epoch's line.
+/// The inputs of the network the collection scenario of `t` (relative to the training file
+/// `path`) gives rows for: the one-leg trainer's, or the bilateral's crank estimator's.
+pub fn inputs_of(path: &Path, t: &TrainingSection) -> Result<&'static [&'static str]> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let sc = Scenario::load(&dir.join(&t.scenario), &[])?;
+    let setup = super::Setup::new(&sc)?;
+    Ok(input_names(setup.left.is_some()))
+}
+
+/// Trains on `rows` (each with the network's `inputs.len()` inputs) as the module docs say;
+/// `progress` receives each epoch's line.
 pub fn train(
     rows: &[TrainingRow],
     t: &TrainingSection,
+    inputs: &[&str],
     mut progress: impl FnMut(&str),
 ) -> (Mlp, Report) {
     let mut rng = ChaCha8Rng::seed_from_u64(t.seed);
@@ -214,8 +229,8 @@ pub fn train(
         .collect();
     let test: Vec<&TrainingRow> = order[n_train + n_val..].iter().map(|&i| &rows[i]).collect();
     let training: Vec<&TrainingRow> = train_i.iter().map(|&i| &rows[i]).collect();
-    let mut net = Mlp::new(INPUTS.len(), t.hidden, t.seed);
-    for k in 0..INPUTS.len() {
+    let mut net = Mlp::new(inputs.len(), t.hidden, t.seed);
+    for k in 0..inputs.len() {
         (net.input_mean[k], net.input_std[k]) = mean_std(training.iter().map(|r| r.inputs[k]));
     }
     (net.output_mean, net.output_std) = mean_std(training.iter().map(|r| r.target_nm));
@@ -229,7 +244,7 @@ pub fn train(
         for chunk in batch_order.chunks(t.batch_size) {
             let batch: Vec<(Vec<f64>, f64)> = chunk
                 .iter()
-                .map(|&i| (training[i].inputs.to_vec(), training[i].target_nm))
+                .map(|&i| (training[i].inputs.clone(), training[i].target_nm))
                 .collect();
             let (_, g) = net.loss_and_gradient(&batch, t.l2);
             adam.step(&mut net.params, &g);
@@ -300,15 +315,17 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         t.efforts.len(),
         t.speeds_radps.len()
     ));
+    let inputs = inputs_of(&args.file, &t)?;
     let rows = generate(&args.file, &t, &t.subjects, t.seed)?;
     say(&format!(
-        "train-estimator: {} rows; training 4-{}-1 (Adam, lr {}, L2 {})",
+        "train-estimator: {} rows; training {}-{}-1 (Adam, lr {}, L2 {})",
         rows.len(),
+        inputs.len(),
         t.hidden,
         t.learning_rate,
         t.l2
     ));
-    let (net, mut report) = train(&rows, &t, |m| say(m));
+    let (net, mut report) = train(&rows, &t, inputs, |m| say(m));
     say("train-estimator: the held-out subject…");
     let held = generate(
         &args.file,
@@ -328,7 +345,7 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         r.epochs[1], r.epochs[0], r.mse_nm2[0], r.mse_nm2[1], r.mse_nm2[2], PAPER_TRAINING_MSE_NM2, r.test_rms_err_vs_truth_nm,
         t.held_out.mass_kg, t.held_out.height_m, r.held_out.1, r.held_out.2
     ));
-    let mut weights = net.to_json(&INPUTS);
+    let mut weights = net.to_json(inputs);
     weights["training"] = serde_json::json!({
         "written_by": "rehabsim train-estimator",
         "file": file,
@@ -341,7 +358,7 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         "data": { "rows": r.rows[0], "train": r.rows[1], "validation": r.rows[2], "test": r.rows[3],
                    "subjects": t.subjects, "efforts": t.efforts, "speeds_radps": t.speeds_radps,
                    "duration_s": t.duration_s, "skip_s": t.skip_s },
-        "network": { "inputs": INPUTS, "hidden": t.hidden, "activation": "relu" },
+        "network": { "inputs": inputs, "hidden": t.hidden, "activation": "relu" },
         "optimiser": { "name": "adam", "learning_rate": t.learning_rate, "l2": t.l2, "batch_size": t.batch_size, "seed": t.seed },
         "epochs": r.epochs[0], "best_epoch": r.epochs[1], "patience": t.patience,
         "mse_nm2": { "train": r.mse_nm2[0], "validation": r.mse_nm2[1], "test": r.mse_nm2[2], "paper_train": PAPER_TRAINING_MSE_NM2 },
@@ -356,7 +373,11 @@ pub fn command(args: &TrainArgs) -> Result<()> {
     let png = report_path.with_extension("png");
     crate::plot::epoch_curves(
         &png,
-        "Human-torque estimator: training and validation loss (Fig. 4)",
+        if inputs.len() == super::estimator::BILATERAL_INPUTS.len() {
+            "Bilateral trainer's crank estimator: training and validation loss (Fig. 4)"
+        } else {
+            "Human-torque estimator: training and validation loss (Fig. 4)"
+        },
         "MSE on tau_motor - tau_r (N·m²)",
         &[
             (

@@ -13,10 +13,13 @@
 //!   velocity a ± torque impulse gives in a millisecond, and the acceleration at rest and in
 //!   motion), against the model's. A constrained tree has no meaningful joint-space mass
 //!   matrix to compare: the reduced inertia is what the model claims.
+//!
+//! On the bilateral trainer the model is both linkages' sum on the one crank ([`Shaft`]) and
+//! every joint of both is mapped from the crank coordinate.
 
 use super::config::{ValidateFile, ValidateSection};
 use super::controller::{Controller, Sensors};
-use super::model::{Linkage, JOINTS};
+use super::model::{Shaft, JOINTS};
 use super::setup::Setup;
 use super::NAME;
 use crate::analytic::{AnalyticModel, PrintedEntry};
@@ -60,13 +63,13 @@ const CONVERGED_ITERATIONS: usize = 100;
 /// The 1-DOF model as the shared machinery's [`AnalyticModel`]: one coordinate, the crank's
 /// joint; I(q) q̈ + ½ I′(q) q̇² + V′(q) = τ; NaN where the linkage does not assemble.
 pub struct CrankModel<'a> {
-    /// The linkage whose model it is.
-    pub linkage: &'a Linkage,
+    /// What the crank turns (one linkage, or the bilateral trainer's two), whose model it is.
+    pub shaft: &'a Shaft,
 }
 
 impl CrankModel<'_> {
     fn reduced(&self, q: &[f64]) -> (f64, f64, f64) {
-        self.linkage
+        self.shaft
             .reduced(q[0])
             .unwrap_or((f64::NAN, f64::NAN, f64::NAN))
     }
@@ -89,7 +92,7 @@ impl AnalyticModel for CrankModel<'_> {
         DVector::zeros(1)
     }
     fn energy(&self, q: &[f64], qd: &[f64]) -> f64 {
-        self.linkage
+        self.shaft
             .energy(q[0], qd[0])
             .map_or(f64::NAN, |(k, p)| k + p)
     }
@@ -98,29 +101,30 @@ impl AnalyticModel for CrankModel<'_> {
     fn printed(&self) -> Vec<PrintedEntry> {
         vec![]
     }
-    /// [`Linkage::acceleration`], one evaluation of I, I′ and V′.
+    /// [`Shaft::acceleration`], one evaluation of I, I′ and V′.
     fn acceleration(&self, q: &[f64], qd: &[f64], tau: &DVector<f64>) -> DVector<f64> {
-        let a = self.linkage.acceleration(q[0], qd[0], tau[0]);
+        let a = self.shaft.acceleration(q[0], qd[0], tau[0]);
         DVector::from_element(1, a.unwrap_or(f64::NAN))
     }
 }
 
-fn full(setup: &Setup, q: [f64; 5]) -> Vec<f64> {
-    let mut v = vec![0.0; setup.model.ndofs()];
-    for (k, &j) in setup.linkage.index.joints.iter().enumerate() {
-        v[j] = q[k];
-    }
-    v
-}
-
-/// Every joint's coordinate and rate at crank coordinate q; an error where the linkage does not
-/// assemble (a URDF whose crank does not turn fully, a start where it cannot be).
+/// Every joint's coordinate and rate at crank coordinate q (every linkage's on the crank); an
+/// error where a linkage does not assemble (a URDF whose crank does not turn fully, a start
+/// where it cannot be).
 fn state(setup: &Setup, q: f64, qd: f64) -> Result<(Vec<f64>, Vec<f64>)> {
-    let l = &setup.linkage;
-    match (l.joint_positions(q), l.joint_velocities(q, qd)) {
-        (Some(p), Some(v)) => Ok((full(setup, p), full(setup, v))),
-        _ => Err(unassembled(setup, q)),
+    let n = setup.model.ndofs();
+    let (mut fq, mut fqd) = (vec![0.0; n], vec![0.0; n]);
+    let left = setup.left.as_ref().map(|l| &l.linkage);
+    for l in std::iter::once(&setup.linkage).chain(left) {
+        let (Some(p), Some(v)) = (l.joint_positions(q), l.joint_velocities(q, qd)) else {
+            return Err(unassembled(setup, q));
+        };
+        for (k, &j) in l.index.joints.iter().enumerate() {
+            fq[j] = p[k];
+            fqd[j] = v[k];
+        }
     }
+    Ok((fq, fqd))
 }
 
 fn unassembled(setup: &Setup, q: f64) -> Error {
@@ -224,7 +228,7 @@ fn closed_loop(setup: &Setup, exp: &ReducedExperiment) -> Result<(f64, f64)> {
     let spc = (f.controller.period_s / dt).round().max(1.0) as u64;
     let mut ctl = Controller::new(
         &f.controller,
-        setup.linkage.clone(),
+        setup.shaft(),
         exp.q0[0],
         0.0,
         f.sensors.speed_filter_s,
@@ -237,7 +241,7 @@ fn closed_loop(setup: &Setup, exp: &ReducedExperiment) -> Result<(f64, f64)> {
             let sensors = Sensors {
                 t_s: s as f64 * dt,
                 crank_rad: (q[crank] / counts).round() * counts,
-                load_cells_n: [0.0; 2],
+                load_cells_n: [[0.0; 2]; 2],
                 true_human_torque_nm: None,
             };
             held = ctl.update(&sensors).torque_nm.clamp(-peak, peak);
@@ -251,7 +255,7 @@ fn closed_loop(setup: &Setup, exp: &ReducedExperiment) -> Result<(f64, f64)> {
 
 /// The third: the unpowered swing: the engine's energy drift (J), its peak kinetic energy (J) and the
 /// crank's largest difference from the model (deg).
-fn swing(setup: &Setup, exp: &ReducedExperiment) -> Result<[f64; 3]> {
+fn swing(setup: &Setup, shaft: &Shaft, exp: &ReducedExperiment) -> Result<[f64; 3]> {
     let crank = setup.linkage.index.joints[0];
     let c = compare_reduced(exp, Drive::Open(&|_| vec![0.0]), false)?;
     let drift = c.energy_drift.map_or(f64::NAN, |d| d.0.abs());
@@ -261,8 +265,7 @@ fn swing(setup: &Setup, exp: &ReducedExperiment) -> Result<[f64; 3]> {
         .iter()
         .zip(&c.physics.qd)
         .map(|(q, qd)| {
-            setup
-                .linkage
+            shaft
                 .energy(q[crank], qd[crank])
                 .map_or(0.0, |e| e.0)
         })
@@ -322,6 +325,7 @@ struct Identified {
 /// angles.
 fn identification(
     setup: &Setup,
+    shaft: &Shaft,
     v: &ValidateSection,
     settings: &PhysicsSettings,
 ) -> Result<Identified> {
@@ -340,8 +344,7 @@ fn identification(
         let q = TAU * k as f64 / v.identification_angles as f64;
         let [i_e, g_e, c_e] = identify(setup, settings, q, w)?;
         let [i_c, _, _] = identify(setup, &converged, q, w)?;
-        let (i_a, di_a, g_a) = setup
-            .linkage
+        let (i_a, di_a, g_a) = shaft
             .reduced(q)
             .ok_or_else(|| unassembled(setup, q))?;
         let c_a = 0.5 * di_a * w * w;
@@ -392,17 +395,16 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
     let (file, setup) = read(scenario)?;
     let v = &file.validate;
     let settings = file.physics.settings();
-    let model = CrankModel {
-        linkage: &setup.linkage,
-    };
+    let shaft = setup.shaft();
+    let model = CrankModel { shaft: &shaft };
     let to_full = |q: &[f64], qd: &[f64]| state(&setup, q[0], qd[0]);
     let duration = scenario.meta.duration_s;
     let exp = |q0: f64| experiment(&setup, &model, &to_full, settings, duration, q0);
     let start = exp(setup.file.initial.crank_rad());
     let torque = constant_torque(&start, v)?;
     let closed = closed_loop(&setup, &start)?;
-    let swing = swing(&setup, &exp(TAU * v.swing_from_gait_pct / 100.0))?;
-    let id = identification(&setup, v, &settings)?;
+    let swing = swing(&setup, &shaft, &exp(TAU * v.swing_from_gait_pct / 100.0))?;
+    let id = identification(&setup, &shaft, v, &settings)?;
     let notes = notes(&setup, &torque.energy_analytic_j, closed, swing, &id);
     let identification = Identification {
         mass_matrix_max_rel_error: id.inertia[0],
