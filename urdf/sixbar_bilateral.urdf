@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- Written by `rehabsim synth-sixbar - -bilateral-out`: the bilateral trainer of urdf/sixbar.urdf, two copies of the linkage on one crank, the left leg 50 % of the gait cycle behind the right -->
+<!-- Written by `rehabsim synth-sixbar` (bilateral-out): the bilateral trainer of urdf/sixbar.urdf, two copies of the linkage on one crank, the left leg 50 % of the gait cycle behind the right -->
 <robot name="sixbar" xmlns:rehabsim="urn:rehabsim">
   <link name="world"/>
   <joint name="crank_joint" type="continuous">

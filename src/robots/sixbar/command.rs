@@ -76,7 +76,7 @@ fn bilateral_text(args: &SynthArgs, d: &super::geometry::Design, what: &str) -> 
         )));
     }
     let comment = format!(
-        "Written by `rehabsim synth-sixbar --bilateral-out`: the bilateral trainer of {what}, two copies of the linkage on one crank, the left leg {pct} % of the gait cycle behind the right"
+        "Written by `rehabsim synth-sixbar` (bilateral-out): the bilateral trainer of {what}, two copies of the linkage on one crank, the left leg {pct} % of the gait cycle behind the right"
     );
     urdf::write_bilateral(d, pct / 100.0, &comment).ok_or_else(|| {
         Error::Simulation(format!(
