@@ -159,8 +159,16 @@ fn difference(right: &Linkage, left: &Linkage) -> Option<String> {
         ("crank |AD| (m)", r.crank_m, l.crank_m),
         ("coupler |DC| (m)", r.coupler_m, l.coupler_m),
         ("rocker |BC| (m)", r.rocker_m, l.rocker_m),
-        ("coupler point E x (m)", r.e_in_coupler[0], l.e_in_coupler[0]),
-        ("coupler point E y (m)", r.e_in_coupler[1], l.e_in_coupler[1]),
+        (
+            "coupler point E x (m)",
+            r.e_in_coupler[0],
+            l.e_in_coupler[0],
+        ),
+        (
+            "coupler point E y (m)",
+            r.e_in_coupler[1],
+            l.e_in_coupler[1],
+        ),
         ("thigh |GH| (m)", r.thigh_m, l.thigh_m),
         ("shank |HE| (m)", r.shank_he_m, l.shank_he_m),
         ("shank |HK| (m)", r.shank_hk_m, l.shank_hk_m),

@@ -133,10 +133,15 @@ impl BilateralAccumulator {
             side.instant(k.sides[i], k.transmission_rad[i]);
         }
         let q = k.crank.crank_rad;
-        let sample = [q, k.thigh_rad[0], k.thigh_rad[1], k.hip_rad[0], k.hip_rad[1]];
+        let sample = [
+            q,
+            k.thigh_rad[0],
+            k.thigh_rad[1],
+            k.hip_rad[0],
+            k.hip_rad[1],
+        ];
         let phase = &mut self.phase;
-        self.phase_cycles
-            .push(q / TAU, sample, |s| phase.take(s));
+        self.phase_cycles.push(q / TAU, sample, |s| phase.take(s));
     }
 
     /// A physics step's loop gap on `side` (0 right, 1 left), m.

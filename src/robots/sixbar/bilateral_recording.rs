@@ -111,7 +111,11 @@ fn side_series(t: &mut Trace, i: usize, human: bool) -> SideSeries {
     let side = SIDES[i];
     let c = |right: u32, left: usize| if i == 0 { right } else { style::light(left) };
     let n = |what: &str| format!("{what}_{side}");
-    let grey = if i == 0 { style::GREY } else { rgb(200, 200, 200) };
+    let grey = if i == 0 {
+        style::GREY
+    } else {
+        rgb(200, 200, 200)
+    };
     let (b, o) = (c(style::BLUE, 0), c(style::ORANGE, 1));
     let mut series = SideSeries {
         thigh: [
@@ -195,7 +199,13 @@ impl BilateralRecorder {
         let sides = [side_series(&mut t, 0, human), side_series(&mut t, 1, human)];
         let speed = [
             t.add_plot_series("crank_speed_radps", "radps", "crank", "speed", style::BLUE),
-            t.add_plot_series("crank_speed_radps", "radps", "crank", "reference", style::GREY),
+            t.add_plot_series(
+                "crank_speed_radps",
+                "radps",
+                "crank",
+                "reference",
+                style::GREY,
+            ),
         ];
         let torque = [
             t.add_plot_series("crank_torque_nm", "nm", "crank", "applied", style::BLUE),
@@ -205,7 +215,13 @@ impl BilateralRecorder {
         let strip5 = GeometryKind::Strip { strips: 5 };
         let links = [
             t.add_track(&entity("links/right"), strip5, 20, &LINK_COLOURS, &[0.008]),
-            t.add_track(&entity("links/left"), strip5, 20, &LEFT_LINK_COLOURS, &[0.005]),
+            t.add_track(
+                &entity("links/left"),
+                strip5,
+                20,
+                &LEFT_LINK_COLOURS,
+                &[0.005],
+            ),
         ];
         let ghosts = t.add_track(
             &entity("normative_legs"),
@@ -313,7 +329,10 @@ impl Humans {
 /// The views: both sides beside their legs' angles and the crank's plots.
 fn layout(human: bool) -> Layout {
     let ts = Layout::time_series;
-    let speed = ts("Crank speed and reference (rad/s)", "/plots/crank_speed_radps");
+    let speed = ts(
+        "Crank speed and reference (rad/s)",
+        "/plots/crank_speed_radps",
+    );
     let gaps = ts(
         "Loop-closure gaps at C and E, right and left (mm)",
         "/plots/loop_gap_mm",

@@ -196,7 +196,11 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
     })?;
     out.write_all(text.as_bytes())?;
     if let Some(b) = bilateral {
-        let what = format!("the synthesis' case {} (seed {})", w.case.label(), args.seed);
+        let what = format!(
+            "the synthesis' case {} (seed {})",
+            w.case.label(),
+            args.seed
+        );
         b.write_all(bilateral_text(args, &w.design, &what)?.as_bytes())?;
     }
     if let Some(r) = report {

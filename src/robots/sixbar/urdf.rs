@@ -147,7 +147,11 @@ fn side_links(s: &mut String, p: &Pose, sfx: &str, crank: Option<&str>) {
             (0, Some(axis)) => axis,
             _ => "0 -1 0",
         };
-        let name = if li == 0 { "crank".into() } else { n(LINKS[li]) };
+        let name = if li == 0 {
+            "crank".into()
+        } else {
+            n(LINKS[li])
+        };
         let (m, com, mut i) = bar_inertia(&pins[li]);
         if li == 0 {
             i += REFLECTED_ROTOR_INERTIA_KGM2;
@@ -187,8 +191,12 @@ fn side_frames(s: &mut String, p: &Pose, sfx: &str) -> Vec<String> {
         let _ = writeln!(s, r#"  <link name="{frame}{sfx}"/>"#);
     }
     vec![
-        format!(r#"  <rehabsim:loop name="close_C{sfx}" frame1="coupler_C{sfx}" frame2="rocker_C{sfx}"/>"#),
-        format!(r#"  <rehabsim:loop name="close_E{sfx}" frame1="coupler_E{sfx}" frame2="shank_E{sfx}"/>"#),
+        format!(
+            r#"  <rehabsim:loop name="close_C{sfx}" frame1="coupler_C{sfx}" frame2="rocker_C{sfx}"/>"#
+        ),
+        format!(
+            r#"  <rehabsim:loop name="close_E{sfx}" frame1="coupler_E{sfx}" frame2="shank_E{sfx}"/>"#
+        ),
     ]
 }
 
@@ -224,11 +232,7 @@ pub fn write_bilateral(d: &Design, left_phase: f64, comment: &str) -> Option<Str
         ("crank_joint", "world", "crank"),
         sides[0].a,
         crank_axis(d),
-        (
-            m,
-            sub(com, sides[0].a),
-            i + REFLECTED_ROTOR_INERTIA_KGM2,
-        ),
+        (m, sub(com, sides[0].a), i + REFLECTED_ROTOR_INERTIA_KGM2),
     );
     let mut loops = vec![];
     for (p, sfx) in sides.iter().zip(SIDE_SUFFIXES) {

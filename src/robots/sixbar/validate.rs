@@ -264,11 +264,7 @@ fn swing(setup: &Setup, shaft: &Shaft, exp: &ReducedExperiment) -> Result<[f64; 
         .q
         .iter()
         .zip(&c.physics.qd)
-        .map(|(q, qd)| {
-            shaft
-                .energy(q[crank], qd[crank])
-                .map_or(0.0, |e| e.0)
-        })
+        .map(|(q, qd)| shaft.energy(q[crank], qd[crank]).map_or(0.0, |e| e.0))
         .fold(0.0, f64::max);
     Ok([drift, peak_ke, c.max_abs_diff[crank]])
 }
@@ -344,9 +340,7 @@ fn identification(
         let q = TAU * k as f64 / v.identification_angles as f64;
         let [i_e, g_e, c_e] = identify(setup, settings, q, w)?;
         let [i_c, _, _] = identify(setup, &converged, q, w)?;
-        let (i_a, di_a, g_a) = shaft
-            .reduced(q)
-            .ok_or_else(|| unassembled(setup, q))?;
+        let (i_a, di_a, g_a) = shaft.reduced(q).ok_or_else(|| unassembled(setup, q))?;
         let c_a = 0.5 * di_a * w * w;
         out.inertia[0] = out.inertia[0].max(((i_e - i_a) / i_a).abs());
         out.inertia[1] = out.inertia[1].max(((i_c - i_a) / i_a).abs());
