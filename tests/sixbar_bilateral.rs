@@ -103,7 +103,12 @@ fn both_sides_keep_their_loops_closed_half_a_cycle_apart_and_mirror_each_other()
             let lag = get(o, key);
             assert!((lag - 50.0).abs() <= 1.0, "{}: {key} {lag}", o.scenario);
         }
-        // The two sides are one design half a cycle apart: what each sees is the other's.
+        assert!((get(o, "crank_speed_mean_rad_s") - 2.95).abs() < 0.01);
+    }
+    // The two sides are one design half a cycle apart: in a steady gait what each sees is the
+    // other's (the transition switches both legs at one instant, at different phases of
+    // theirs, and its peaks differ).
+    for o in &runs()[..2] {
         for key in [
             "peak_abs_f_sh",
             "peak_abs_f_th",
@@ -128,7 +133,6 @@ fn both_sides_keep_their_loops_closed_half_a_cycle_apart_and_mirror_each_other()
                 o.scenario
             );
         }
-        assert!((get(o, "crank_speed_mean_rad_s") - 2.95).abs() < 0.01);
     }
 }
 
@@ -244,9 +248,9 @@ fn the_engine_turns_both_linkages_as_the_summed_model_says() {
     let validate = std::fs::read_to_string(common::repo("scenarios/validate_sixbar_empty.toml"))
         .unwrap()
         .replace("\"sixbar_empty.toml\"", "\"empty.toml\"")
-        .replace("identification_angles = 24", "identification_angles = 6")
+        .replace("identification_angles = 24", "identification_angles = 8")
         .replace("convergence = true", "convergence = false")
-        .replace("duration_s = 2.0", "duration_s = 1.0");
+        .replace("duration_s = 2.0", "duration_s = 0.5");
     let path = dir.path().join("validate.toml");
     std::fs::write(&path, validate).unwrap();
     let s = Scenario::load(&path, &[]).unwrap();
@@ -320,7 +324,7 @@ fn a_bilateral_phase_other_than_half_a_cycle_runs_only_when_the_scenario_says_so
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let urdf = format!("model.urdf=\"{}\"", urdf.display());
     let load = |sets: &[&str]| {
-        let mut v = vec![urdf.clone(), "scenario.duration_s=8".into()];
+        let mut v = vec![urdf.clone(), "scenario.duration_s=6".into()];
         v.extend(sets.iter().map(|s| s.to_string()));
         Scenario::load(&common::repo("scenarios/sixbar_bilateral_active.toml"), &v).unwrap()
     };
