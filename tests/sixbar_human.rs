@@ -426,7 +426,8 @@ fn stiffness_controller() -> rehabsim::robots::sixbar::controller::Controller {
     .unwrap();
     let model = rehabsim::model::urdf::load_file(&common::repo("urdf/sixbar.urdf")).unwrap();
     let linkage = rehabsim::robots::sixbar::model::Linkage::from_model(&model, 9.81).unwrap();
-    rehabsim::robots::sixbar::controller::Controller::new(&cfg, linkage, 0.0, 0.0, 0.005)
+    let shaft = rehabsim::robots::sixbar::model::Shaft::one(linkage);
+    rehabsim::robots::sixbar::controller::Controller::new(&cfg, shaft, 0.0, 0.0, 0.005)
         .with_estimator(Some(rehabsim::robots::sixbar::estimator::Estimator::Truth))
 }
 
@@ -448,7 +449,7 @@ proptest! {
             let s = |tau: f64| Sensors {
                 t_s: i as f64 * 0.002,
                 crank_rad: crank[i] + 2.95 * i as f64 * 0.002,
-                load_cells_n: [0.0; 2],
+                load_cells_n: [[0.0; 2]; 2],
                 true_human_torque_nm: Some(tau),
             };
             let a = c.update(&s(*t));

@@ -213,7 +213,7 @@ impl SidePlant<'_> {
 
 /// The run's figures: the one-leg trainer's, or the bilateral's.
 enum Figures {
-    One(Accumulator),
+    One(Box<Accumulator>),
     Two(Box<BilateralAccumulator>),
 }
 
@@ -527,7 +527,7 @@ impl Setup {
         );
         match self.left {
             None => (
-                Figures::One(Accumulator::new(skip, human, est)),
+                Figures::One(Box::new(Accumulator::new(skip, human, est))),
                 record.then(|| {
                     let (r, t) = Recorder::declare(self);
                     (Rec::One(r), t)
