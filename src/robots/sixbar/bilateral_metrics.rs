@@ -18,7 +18,7 @@
 
 use super::metrics::{Accumulator, Instant};
 use crate::cosim::tracking::WholeCycles;
-use crate::metrics::{MetricValue, Metrics};
+use crate::metrics::Metrics;
 use std::f64::consts::TAU;
 
 /// The sides' names in the metric keys, right then left.
@@ -224,11 +224,6 @@ pub fn metric_names(human: bool, estimator: bool) -> Vec<String> {
         .into_iter()
         .map(|(k, _)| k)
         .collect()
-}
-
-/// Whether a metric was measured (not absent).
-pub fn measured(v: &MetricValue) -> bool {
-    !matches!(v, MetricValue::Absent | MetricValue::AbsentByName(_))
 }
 
 #[cfg(test)]

@@ -25,8 +25,8 @@
 //! The modules import one another without a cycle: `config`, `gait`, `geometry` and
 //! `metrics` import none of the others; `model` and `urdf` the geometry; `synthesis` the gait
 //! and the geometry; `estimator` the config; the `controller` the config, the estimator and
-//! the model; `human` the config, gait, geometry and model; `bilateral` the config, model and
-//! urdf; `bilateral_metrics` the metrics; `setup` the bilateral, config, controller,
+//! the model; `human` the config, gait, geometry and model; `bilateral` the config, geometry,
+//! model and urdf; `bilateral_metrics` the metrics; `setup` the bilateral, config, controller,
 //! estimator, gait, human, model and urdf; `recording` and `bilateral_recording` the
 //! controller, geometry and setup (the bilateral's also the recording and its metrics' side
 //! names); `run`, `validate`, `training` and `command` sit on top.
