@@ -12,10 +12,17 @@
 //! - The elevator drives are ideal velocity servos, as the paper treats them: each carries its
 //!   carriage and pulley, the weight and the cable's pull included, to the commanded rate
 //!   within a time constant of a few milliseconds.
-//! - The dummy arm pushes at the splint, perpendicular to the limb, on its script.
+//! - The dummy arm pushes at the splint, perpendicular to the limb, on its script; the patient
+//!   who drives the limb (`run::patient`) pushes there along the motion they feel.
+//! - In an active-resisted exercise, the resistance delivered is measured from the engine
+//!   (`run::resistance`).
 //! - Sensors: the pulley encoders (20-bit), the elevator encoders, the load cells (the cables'
 //!   tensions in the physics, with noise) and the angle measurement unit (the limb's angle in
 //!   the physics, delayed, with noise).
+
+mod book;
+mod patient;
+mod resistance;
 
 use super::controller::machine::Mode;
 use super::controller::{Command, Controller, Sensors};
@@ -69,6 +76,20 @@ struct Pushing {
     force_n: f64,
     along_motion: bool,
     sign: Option<f64>,
+    fall_s: f64,
+}
+
+impl Pushing {
+    /// The share of the force applied at `t_s`: all of it, but for a linear fall to nothing
+    /// over the last `fall_s` of the push.
+    fn share(&self, t_s: f64) -> f64 {
+        let left = self.push.end_s - t_s;
+        if self.fall_s > 0.0 && left < self.fall_s {
+            left / self.fall_s
+        } else {
+            1.0
+        }
+    }
 }
 
 struct RomresPlant<'a> {
@@ -95,6 +116,14 @@ struct RomresPlant<'a> {
     /// Whether `tensions` is the state after the last step.
     fresh: bool,
     book_steps: u64,
+    /// The patient who drives the limb.
+    driver: Option<patient::Driver>,
+    /// The resistance meter of an active-resisted exercise, and what it took at the start of
+    /// the step under way: θ, θ̇, the cables' torque about the joint.
+    meter: Option<resistance::JointTorqueMeter>,
+    step_start: Option<[f64; 3]>,
+    /// The exercise's direction in the last command (±1).
+    direction: f64,
 }
 
 impl RomresPlant<'_> {
@@ -153,6 +182,9 @@ impl Plant for RomresPlant<'_> {
         let t = at.t_s;
         let motion = if state.qd[p.limb] >= 0.0 { 1.0 } else { -1.0 };
         self.patient_n = 0.0;
+        if let Some(d) = self.driver.as_mut() {
+            self.patient_n += d.force(t, self.setup.controller.period_s, state.qd[p.limb]);
+        }
         for (k, push) in self.pushes.iter_mut().enumerate() {
             if t >= push.push.start_s && t < push.push.end_s {
                 let sign = match push.sign {
@@ -164,7 +196,7 @@ impl Plant for RomresPlant<'_> {
                         sign
                     }
                 };
-                self.patient_n += sign * push.force_n;
+                self.patient_n += sign * push.force_n * push.share(t);
             }
         }
         Sensors {
@@ -234,6 +266,12 @@ impl Plant for RomresPlant<'_> {
             angle_to_normal,
             lead,
         );
+        self.direction = cmd.state.direction.sign();
+        let t = cmd.pulley_torque_nm;
+        let fp = cmd.force_estimate_n.unwrap_or(f64::NAN);
+        let period = self.setup.controller.period_s;
+        let values = [theta.to_degrees(), psi[0], psi[1], t[0], t[1], fp];
+        self.acc.control_extras(at.t_s, period, cmd, values);
         if let (Some(rec), Some(trace)) = (self.rec.as_ref(), trace) {
             if let Some((from, to)) = cmd.transition {
                 trace.event(
@@ -270,6 +308,7 @@ impl Plant for RomresPlant<'_> {
                         pulley_centre: [centre(0), centre(1)],
                         splint: world.frame_position(p.splint),
                         strain: [self.tensions[0].strain(), self.tensions[1].strain()],
+                        resistance_nm: self.acc.resistance_now(),
                     },
                 );
             }
@@ -295,7 +334,8 @@ impl Plant for RomresPlant<'_> {
                 applied[i] = self.cables[i].apply(world, rest[i]);
             }
         }
-        let g = -setup.file.physics.gravity_mps2;
+        // Gravity along the elevators (the rig's y), m/s²: −g, or +g with the rig turned over.
+        let g = setup.gravity_mps2[1];
         let tau_s = setup.file.elevators.servo_time_constant_s;
         for i in 0..2 {
             // The pulleys' friction is the URDF's, which the engine applies.
@@ -317,6 +357,13 @@ impl Plant for RomresPlant<'_> {
                 let t = applied[i].from_point;
                 self.loads.cable_lever_m[i] = [t[0] - c[0], t[1] - c[1]];
             }
+        }
+        if self.meter.is_some() {
+            let s = world.frame_position(p.splint);
+            let cables: f64 = (0..2)
+                .map(|i| resistance::torque_about_joint(s, self.loads.cable_on_splint_n[i]))
+                .sum();
+            self.step_start = Some([state.q[p.limb], state.qd[p.limb], cables]);
         }
         if self.patient_n != 0.0 {
             let n = Self::splint_direction(state.q[p.limb]);
@@ -352,89 +399,26 @@ impl Plant for RomresPlant<'_> {
             strain,
             self.state_mode == Mode::Passive,
         );
+        self.extras(world.dt_s(), state, t_s);
         self.book_after(world, state);
     }
 }
 
 impl RomresPlant<'_> {
-    /// The rig's mechanical energy with the cables' elastic energy, J (the cables as
-    /// `self.tensions` holds them).
-    fn energy(&self, world: &World) -> f64 {
-        let elastic: f64 = (0..2)
-            .map(|i| self.cables[i].energy_j(&self.tensions[i]))
-            .sum();
-        world.kinetic_energy() + world.gravity_potential_energy() + elastic
-    }
-
-    /// Before a step: the loads' work will be counted against the displacement it makes.
-    fn book_before(&mut self, world: &World, state: &JointState, applied: &[CableState; 2]) {
-        if self.acc.energy_mut().start_j.is_none() {
-            let rest = self.rest(&state.q);
-            self.tensions = std::array::from_fn(|i| self.cables[i].state(world, rest[i]));
-            let e = self.energy(world);
-            self.acc.energy_mut().start_j = Some(e);
+    /// After a step of `dt_s` ending at `t_s`: the cables' tensions, and in an active-resisted
+    /// exercise the resistance delivered over it (against the exercise's direction, see
+    /// [`resistance`]) and the patient's work.
+    fn extras(&mut self, dt_s: f64, state: &JointState, t_s: f64) {
+        let p = &self.setup.parts;
+        let tension = [self.tensions[0].tension_n, self.tensions[1].tension_n];
+        let (mut delivered, mut work) = (0.0, 0.0);
+        if let (Some(m), Some([theta, rate, cables])) = (&self.meter, self.step_start.take()) {
+            let need = m.needed(theta, rate, state.qd[p.limb], dt_s);
+            delivered = -self.direction * (cables - need);
+            let turned = state.q[p.limb] - self.before_q[p.limb];
+            work = self.loads.patient_n * self.setup.geometry.limb_length_m * turned;
         }
-        let damping: [f64; 2] = std::array::from_fn(|i| {
-            let c = self.cables[i].damping_ns_per_m;
-            let rate = applied[i].rate_mps;
-            if applied[i].tension_n > 0.0 {
-                c * rate * rate
-            } else {
-                0.0
-            }
-        });
-        self.before_q.copy_from_slice(&state.q);
-        self.before_loss = Some(damping);
-    }
-
-    /// After a step: the work done over it, and the book's residual.
-    fn book_after(&mut self, world: &World, state: &JointState) {
-        let Some(cable_loss) = self.before_loss.take() else {
-            return;
-        };
-        let q0 = &self.before_q;
-        let setup = self.setup;
-        let p = &setup.parts;
-        let dt = world.dt_s();
-        let dq = |j: usize| state.q[j] - q0[j];
-        let mut input = 0.0;
-        let mut lost = 0.0;
-        let mut moved = 0.0;
-        for i in 0..2 {
-            let w_motor = self.loads.motor_nm[i] * dq(p.pulley[i]);
-            let w_drive = self.loads.drive_n[i] * dq(p.elevator[i]);
-            input += w_motor + w_drive;
-            lost += cable_loss[i] * dt;
-            moved += w_motor.abs() + w_drive.abs();
-        }
-        let w_patient = self.loads.patient_n * setup.geometry.limb_length_m * dq(p.limb);
-        input += w_patient;
-        moved += w_patient.abs();
-        // The joints' own damping and Coulomb friction (the URDF's), which the engine applies:
-        // sliding, friction takes its whole torque times the way slid.
-        for (j, joint) in setup.model.joints.iter().enumerate() {
-            lost += joint.damping * state.qd[j] * dq(j) + joint.friction * dq(j).abs();
-        }
-        let elastic: f64 = self
-            .tensions
-            .iter()
-            .zip(&self.cables)
-            .map(|(s, c)| c.energy_j(s))
-            .sum();
-        let book = self.acc.energy_mut();
-        book.input_j += input;
-        book.dissipated_j += lost;
-        book.exchanged_j += moved + lost.abs();
-        book.elastic_j.push(elastic);
-        // The rig's energy (every body's motion and height) is checked against the book every
-        // few steps: the work is summed every step.
-        self.book_steps += 1;
-        if self.book_steps.is_multiple_of(BOOK_EVERY) {
-            let e = self.energy(world);
-            let book = self.acc.energy_mut();
-            let residual = e - book.start_j.unwrap_or(e) - book.input_j + book.dissipated_j;
-            book.residual_j.push(residual);
-        }
+        self.acc.physics_extras(t_s, dt_s, tension, delivered, work);
     }
 }
 
@@ -458,7 +442,9 @@ impl Setup {
         sink: Option<&mut dyn TraceSink>,
         log_from: Option<u64>,
     ) -> Result<(RunOutput, RecordedLoads)> {
-        let mut world = World::new(&self.model, &self.file.physics.settings())?;
+        let mut settings = self.file.physics.settings();
+        settings.gravity_mps2 = self.gravity_mps2;
+        let mut world = World::new(&self.model, &settings)?;
         let (q0, qd0) = self.initial_state();
         world.set_state(&q0, &qd0)?;
         let p = &self.parts;
@@ -503,6 +489,7 @@ impl Setup {
                 force_n: push.force_n,
                 along_motion: push.along_motion,
                 sign: None,
+                fall_s: push.fall_s,
             })
             .collect();
         let (rec, trace) = match keep_trace {
@@ -537,7 +524,29 @@ impl Setup {
             tensions: [CableState::default(); 2],
             fresh: false,
             book_steps: 0,
+            driver: self.file.patient.drive.as_ref().map(|d| {
+                let end = d.end_s.unwrap_or(f64::INFINITY);
+                let speed = self.file.exercise.speed_deg_per_s.to_radians();
+                patient::Driver::new(d.start_s, end, d.force_n, d.reaction_s, speed)
+            }),
+            meter: None,
+            step_start: None,
+            direction: 1.0,
         };
+        if plant.acc.resisted() {
+            let link = &self.model.links[self.model.joints[p.limb].child];
+            plant.meter = Some(resistance::JointTorqueMeter::new(
+                link.mass_kg,
+                link.com_in_link,
+                link.inertia_kgm2,
+                world.joint_damping(p.limb),
+                self.gravity_mps2,
+            ));
+        }
+        if let Some(l) = &self.limb {
+            let pl = &l.placement;
+            plant.acc.placement = Some([pl.pulley_x_m, pl.zero_above_joint_m]);
+        }
         if let Some(st) = &self.file.step {
             plant.acc.step = Some(super::metrics::StepJudge::new(
                 q0[p.pulley[0]] + st.step_rad,
