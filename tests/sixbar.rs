@@ -54,7 +54,7 @@ fn the_position_analysis_closes_both_loops_over_the_whole_cycle() {
 fn the_committed_design_meets_its_constraints_and_targets() {
     let l = committed();
     let c = Constraints::default();
-    let e = evaluate(&l.design, &Gait::normative(), &c);
+    let e = evaluate(&l.design, &Gait::normative().unwrap(), &c);
     assert!(e.feasible, "{e:?}");
     assert_eq!(e.unassembled, 0);
     assert!(e.transmission_violation_deg <= 0.0, "{e:?}");
@@ -81,7 +81,7 @@ fn the_committed_design_meets_its_constraints_and_targets() {
 
 #[test]
 fn the_same_seed_gives_the_same_design_and_another_seed_another() {
-    let (g, c) = (Gait::normative(), Constraints::default());
+    let (g, c) = (Gait::normative().unwrap(), Constraints::default());
     let effort = |seed| Effort {
         seed,
         restarts: 1,
@@ -182,7 +182,7 @@ fn the_engines_links_follow_normative_gait_as_the_synthesis_said() {
     // Measured on the engine's bodies: the synthesis' figures plus what the loops give way.
     let e = evaluate(
         &committed().design,
-        &Gait::normative(),
+        &Gait::normative().unwrap(),
         &Constraints::default(),
     );
     for (key, target, synth) in [
@@ -417,7 +417,11 @@ fn synth_sixbar_writes_the_urdf_its_report_describes() {
         let want = d[key].as_f64().unwrap();
         assert!((v - want).abs() < 1e-6, "{key}: URDF {v}, report {want}");
     }
-    let e = evaluate(&l.design, &Gait::normative(), &Constraints::default());
+    let e = evaluate(
+        &l.design,
+        &Gait::normative().unwrap(),
+        &Constraints::default(),
+    );
     assert!(e.feasible);
     let ev = &r["evaluation"];
     for (key, v) in [

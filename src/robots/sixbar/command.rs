@@ -108,7 +108,7 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         return from_urdf(args, from);
     }
     let gait = match &args.gait {
-        None => Gait::normative(),
+        None => Gait::normative()?,
         Some(p) => {
             let text = std::fs::read_to_string(p).map_err(|source| Error::Read {
                 path: p.clone(),
@@ -221,7 +221,7 @@ pub fn synth(args: &SynthArgs) -> Result<()> {
         });
         r.write_all(
             serde_json::to_string_pretty(&json)
-                .expect("serialisable")
+                .map_err(|e| Error::Simulation(e.to_string()))?
                 .as_bytes(),
         )?;
     }

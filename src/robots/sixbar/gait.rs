@@ -102,9 +102,8 @@ impl Gait {
     }
 
     /// The bundled normative gait.
-    pub fn normative() -> Gait {
+    pub fn normative() -> Result<Gait> {
         Gait::parse(NORMATIVE_GAIT, "assets/gait_normative_cgm23.csv")
-            .expect("the bundled gait parses")
     }
 
     /// Thigh and knee (rad) at a gait fraction, interpolated linearly and periodically.

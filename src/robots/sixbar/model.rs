@@ -203,7 +203,9 @@ impl Linkage {
         }
         Ok(Linkage {
             design,
-            bodies: bodies.try_into().expect("five"),
+            bodies: bodies.try_into().map_err(|_| {
+                Error::Simulation("the six-bar's model needs five moving links".into())
+            })?,
             index,
             g_mps2,
         })

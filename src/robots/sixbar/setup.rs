@@ -70,7 +70,7 @@ impl Setup {
             file.metrics.sample_period_s,
         )?;
         check_start(scenario, &file, &robot, &linkage, left.as_ref())?;
-        let gait = Gait::normative();
+        let gait = Gait::normative()?;
         let right = match &left {
             Some(_) => LegSide {
                 suffix: SIDE_SUFFIXES[0],

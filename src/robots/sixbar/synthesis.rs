@@ -520,13 +520,14 @@ pub fn synthesise(
             s.evaluations = evaluations;
         }
     }
+    let not_run = || Error::Simulation("a case of the synthesis did not run".into());
     let cases: Vec<CaseResult> = results
         .into_iter()
-        .map(|r| r.expect("every case ran"))
-        .collect();
+        .map(|r| r.ok_or_else(not_run))
+        .collect::<Result<_>>()?;
     let winner = (0..cases.len())
         .min_by(|&i, &j| cases[i].cost.total_cmp(&cases[j].cost))
-        .expect("eight cases");
+        .ok_or_else(not_run)?;
     Ok(Synthesis { cases, winner })
 }
 

@@ -351,7 +351,7 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         "file": file,
         "report": report_path.file_name().and_then(|n| n.to_str()),
     });
-    let mut body = serde_json::to_string_pretty(&weights).expect("JSON of numbers");
+    let mut body = serde_json::to_string_pretty(&weights).map_err(json_err)?;
     body.push('\n');
     let summary = serde_json::json!({
         "training_file": file,
@@ -368,7 +368,7 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         "training_curve_nm2": r.training_curve_nm2,
         "validation_curve_nm2": r.validation_curve_nm2,
     });
-    let mut rep = serde_json::to_string_pretty(&summary).expect("JSON of numbers");
+    let mut rep = serde_json::to_string_pretty(&summary).map_err(json_err)?;
     rep.push('\n');
     let png = report_path.with_extension("png");
     crate::plot::epoch_curves(
@@ -403,4 +403,9 @@ pub fn command(args: &TrainArgs) -> Result<()> {
         png.display()
     ));
     Ok(())
+}
+
+/// A JSON serialisation error (of numbers and strings only, so never expected) as the crate's.
+fn json_err(e: serde_json::Error) -> Error {
+    Error::Simulation(format!("JSON of the training's results: {e}"))
 }
