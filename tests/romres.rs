@@ -208,7 +208,7 @@ fn a_push_not_signed_by_the_motion_is_judged_by_the_motion_it_meets() {
     // 25 N towards flexion (no `along_motion`) at 24 s, while the limb extends: against the
     // motion, a spastic push. It is answered as one, the limb reversed until it reaches the
     // range's end, and the exercise resumes from the position limit when the push ends.
-    let push = "patient.push=[{start_s=24.0, duration_s=2.0, force_n=25.0}]";
+    let push = "scripted.push=[{start_s=24.0, duration_s=2.0, force_n=25.0}]";
     let o = run(
         "romres_passive",
         &[

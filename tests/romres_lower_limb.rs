@@ -102,7 +102,7 @@ fn the_supine_hip_with_the_knee_held_carries_the_legs_weight_on_its_cables() {
 /// The knee's force exercises at five times the pace, their pushes in the second cycle.
 fn faster_pushes(pushes: &str) -> Vec<String> {
     let mut o = faster(40.0, 4.0);
-    o.push(format!("patient.push=[{pushes}]"));
+    o.push(format!("scripted.push=[{pushes}]"));
     o
 }
 

@@ -45,9 +45,11 @@ pub struct RomresFile {
     /// `[sensors]`.
     #[serde(default)]
     pub sensors: SensorSection,
-    /// `[patient]`: the scripted dummy arm.
+    /// `[scripted]`: the scripted forces at the splint: the motorised dummy arm's pushes, or a
+    /// subject's pushes and drive as a script (the patient layer's `[patient]` is the body that
+    /// reacts).
     #[serde(default)]
-    pub patient: PatientSection,
+    pub scripted: ScriptedSection,
     /// `[initial]`: `limb_deg`; the elevators and pulleys start where the geometry puts them.
     pub initial: InitialSection,
     /// `[metrics]`.
@@ -325,21 +327,21 @@ impl Default for SensorSection {
     }
 }
 
-/// `[patient]`: the motorised dummy arm's script, or the subject's.
+/// `[scripted]`: the motorised dummy arm's script, or the subject's.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct PatientSection {
+pub struct ScriptedSection {
     /// Pushes, in time order.
     pub push: Vec<Push>,
     /// A patient who drives the limb along its motion (the active-resisted exercise).
     pub drive: Option<Drive>,
 }
 
-/// `[patient.drive]`: from `start_s` to `end_s` the patient pushes at the splint,
+/// `[scripted.drive]`: from `start_s` to `end_s` the patient pushes at the splint,
 /// perpendicular to the limb, with `force_n` in the direction they feel the limb move: the
 /// sign of its rate low-passed over `reaction_s`, kept while that rate is within a dead band
-/// of a tenth of the exercise's speed (a scripted force at the splint: the voluntary effort
-/// models of a shared patient layer are not yet).
+/// of a tenth of the exercise's speed (a scripted force at the splint, not the patient
+/// layer's voluntary effort).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Drive {

@@ -195,7 +195,7 @@ impl Accumulator {
             table: file.metrics.compare_table_b1.then(TableComparison::new),
             step: None,
             resisted: resisted
-                .then(|| Resisted::new(file.patient.drive.as_ref().map_or(0.0, |d| d.start_s))),
+                .then(|| Resisted::new(file.scripted.drive.as_ref().map_or(0.0, |d| d.start_s))),
             timed: file
                 .metrics
                 .compare_table

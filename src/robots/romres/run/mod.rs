@@ -13,7 +13,7 @@
 //!   carriage and pulley, the weight and the cable's pull included, to the commanded rate
 //!   within a time constant of a few milliseconds.
 //! - The dummy arm pushes at the splint, perpendicular to the limb, on its script; the patient
-//!   who drives the limb (`run::patient`) pushes there along the motion they feel.
+//!   who drives the limb (`run::driver`) pushes there along the motion they feel.
 //! - In an active-resisted exercise, the resistance delivered is measured from the engine
 //!   (`run::resistance`).
 //! - Sensors: the pulley encoders (20-bit), the elevator encoders, the load cells (the cables'
@@ -21,7 +21,7 @@
 //!   the physics, delayed, with noise).
 
 mod book;
-mod patient;
+mod driver;
 mod resistance;
 
 use super::controller::machine::Mode;
@@ -117,7 +117,7 @@ struct RomresPlant<'a> {
     fresh: bool,
     book_steps: u64,
     /// The patient who drives the limb.
-    driver: Option<patient::Driver>,
+    driver: Option<driver::Driver>,
     /// The resistance meter of an active-resisted exercise, and what it took at the start of
     /// the step under way: θ, θ̇, the cables' torque about the joint.
     meter: Option<resistance::JointTorqueMeter>,
@@ -477,7 +477,7 @@ impl Setup {
         let delay = (self.file.sensors.inclinometer_delay_s / period).round() as usize;
         let pushes: Vec<Pushing> = self
             .file
-            .patient
+            .scripted
             .push
             .iter()
             .map(|push| Pushing {
@@ -524,10 +524,10 @@ impl Setup {
             tensions: [CableState::default(); 2],
             fresh: false,
             book_steps: 0,
-            driver: self.file.patient.drive.as_ref().map(|d| {
+            driver: self.file.scripted.drive.as_ref().map(|d| {
                 let end = d.end_s.unwrap_or(f64::INFINITY);
                 let speed = self.file.exercise.speed_deg_per_s.to_radians();
-                patient::Driver::new(d.start_s, end, d.force_n, d.reaction_s, speed)
+                driver::Driver::new(d.start_s, end, d.force_n, d.reaction_s, speed)
             }),
             meter: None,
             step_start: None,

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::model::PlanarModel;
 use crate::robots::romres::config::{
     Active, CableSection, ControllerSection, ElevatorSection, ExerciseSection, InitialSection,
-    MetricsSection, PatientSection, SensorSection, StepSection,
+    MetricsSection, ScriptedSection, SensorSection, StepSection,
 };
 use crate::robots::romres::geometry::Geometry;
 use crate::robots::romres::metrics::FINAL_WINDOW_S;
@@ -445,20 +445,20 @@ pub(super) fn check_initial(
     Ok(())
 }
 
-/// `[patient]`: each push's start, length and force; the driving patient's.
-pub(super) fn check_patient(scenario: &Scenario, patient: &PatientSection) -> Result<()> {
-    if let Some(d) = &patient.drive {
+/// `[scripted]`: each push's start, length and force; the driving patient's.
+pub(super) fn check_scripted(scenario: &Scenario, scripted: &ScriptedSection) -> Result<()> {
+    if let Some(d) = &scripted.drive {
         let end = d.end_s.unwrap_or(1e6);
         check_all(
             scenario,
-            "patient.drive",
+            "scripted.drive",
             &[
                 ("start_s", d.start_s, 0.0..1e6, "a start time (s)"),
                 (
                     "end_s",
                     end,
                     d.start_s + 1e-3..1e6 + 1.0,
-                    "an end time after patient.drive.start_s (s)",
+                    "an end time after scripted.drive.start_s (s)",
                 ),
                 (
                     "force_n",
@@ -470,10 +470,10 @@ pub(super) fn check_patient(scenario: &Scenario, patient: &PatientSection) -> Re
             ],
         )?;
     }
-    for (k, p) in patient.push.iter().enumerate() {
+    for (k, p) in scripted.push.iter().enumerate() {
         check_all(
             scenario,
-            &format!("patient.push[{k}]"),
+            &format!("scripted.push[{k}]"),
             &[
                 ("start_s", p.start_s, 0.0..1e6, "a start time (s)"),
                 ("duration_s", p.duration_s, 1e-3..1e4, "a push's length (s)"),

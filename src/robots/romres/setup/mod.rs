@@ -22,7 +22,7 @@ use crate::model::{JointKind, PlanarModel};
 use crate::scenario::Scenario;
 use checks::{
     check_cables, check_controller, check_elevators, check_exercise, check_initial, check_metrics,
-    check_patient, check_reach, check_sensors, check_step,
+    check_reach, check_scripted, check_sensors, check_step,
 };
 
 /// How far outside the exercise's range the limb may go before the state machine's
@@ -112,7 +112,7 @@ impl Setup {
         check_cables(scenario, &file.cables)?;
         check_sensors(scenario, &file.sensors)?;
         check_initial(scenario, &file.initial, &model, &parts)?;
-        check_patient(scenario, &file.patient)?;
+        check_scripted(scenario, &file.scripted)?;
         check_metrics(scenario, &file.metrics)?;
         if let Some(step) = &file.step {
             check_step(scenario, step)?;

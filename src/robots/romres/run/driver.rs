@@ -1,12 +1,12 @@
-//! The patient who drives the limb (`[patient.drive]`): a scripted force at the splint,
+//! The patient who drives the limb (`[scripted.drive]`): a scripted force at the splint,
 //! perpendicular to the limb, along the motion the patient feels.
 //!
 //! The patient feels the limb's rate (the engine's) through a first-order low-pass of time
 //! constant `reaction_s`, and pushes along it in proportion to it up to the exercise's speed W,
 //! with the whole force from W on: F = F_drive · clamp(ω_felt / W, −1, 1). So the push follows
 //! the limb through a turn without a step (a step of twice the force at every turn would ring
-//! the cables), and waits for the limb to move. The voluntary effort models of a shared
-//! patient layer (activation, fatigue, reaction delay) come later.
+//! the cables), and waits for the limb to move. It is a script, beside the patient layer's body
+//! (`[patient]`, whose voluntary effort it does not use).
 
 /// The driving patient's state.
 #[derive(Clone, Debug)]
