@@ -810,6 +810,7 @@ fn settings() -> MachineSettings {
         f_aa_n: 2.0,
         f_sa_n: -20.0,
         speed_radps: 0.8f64.to_radians(),
+        calibration_speed_radps: 0.8f64.to_radians(),
         impulse_period_s: 10.0,
         impulse_duration_s: 0.25,
         impulse_speed_radps: 0.8f64.to_radians(),

@@ -50,6 +50,11 @@ pub struct RomresFile {
     /// reacts).
     #[serde(default)]
     pub scripted: ScriptedSection,
+    /// `[patient]`: the patient layer's impairments of the limb's joint (spasticity, tissue,
+    /// weakness, ...), the same keys for every robot (see [`crate::human::patient`]); only with
+    /// `[limb]`, at its joint.
+    #[serde(default)]
+    pub patient: crate::human::patient::PatientSection,
     /// `[initial]`: `limb_deg`; the elevators and pulleys start where the geometry puts them.
     pub initial: InitialSection,
     /// `[metrics]`.
@@ -175,6 +180,12 @@ pub struct ExerciseSection {
     /// Speed in the spasticity state, deg/s (default: W).
     #[serde(default)]
     pub spasticity_speed_deg_per_s: Option<f64>,
+    /// Speed of the passive exercise while the force calculator calibrates (the first,
+    /// relaxed cycle), deg/s (default: W). A spastic limb is relaxed only when moved slowly:
+    /// its stretch reflex is velocity dependent, and a reflex in the calibration would enter
+    /// the table F_g(θ) as the limb's weight.
+    #[serde(default)]
+    pub calibration_speed_deg_per_s: Option<f64>,
     /// Speed of the reference in the active state, deg/s (default: W; "the constant velocity
     /// references for each state can be configured by the user", section 4.1).
     #[serde(default)]

@@ -53,7 +53,7 @@ impl Prepared for Setup {
     }
 
     fn metric_names(&self) -> Vec<String> {
-        metrics::names(&self.file)
+        metrics::names(&self.file, self.patient.is_some())
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -14,6 +14,7 @@ use super::config::NAME;
 use super::controller::Command;
 use super::setup::limb::LimbSetup;
 use super::setup::Setup;
+use crate::human::patient::JointTorques;
 use crate::physics::force::CableState;
 use crate::trace::style::{self, rgb};
 use crate::trace::{GeometryKind, Layout, SeriesId, StaticStrips, Trace, TrackId};
@@ -38,6 +39,8 @@ pub(super) struct Sample<'a> {
     pub strain: [f64; 2],
     /// The resistance commanded and delivered, low-passed (an active-resisted exercise).
     pub resistance_nm: Option<[f64; 2]>,
+    /// The patient layer's torques at the joint (a `[patient]`).
+    pub body: Option<JointTorques>,
 }
 
 /// The series and tracks, declared.
@@ -55,6 +58,8 @@ pub(super) struct Recorder {
     step: Option<[SeriesId; 4]>,
     /// In an active-resisted exercise: the resistance commanded and delivered (N·m).
     resistance: Option<[SeriesId; 2]>,
+    /// With a `[patient]`: its reflex, tissue and whole torque at the joint (N·m).
+    body: Option<[SeriesId; 3]>,
     limb_track: TrackId,
     joints: TrackId,
     pulleys: TrackId,
@@ -142,6 +147,13 @@ impl Recorder {
                 t.add_plot_series("resistance_nm", "nm", "resistance", "delivered", r),
             ]
         });
+        let body = setup.patient.as_ref().map(|_| {
+            [
+                t.add_plot_series("patient_nm", "nm", "reflex", "", r),
+                t.add_plot_series("patient_nm", "nm", "tissue", "", g),
+                t.add_plot_series("patient_nm", "nm", "body", "total", b),
+            ]
+        });
         let outline = setup.limb.as_ref().map(|l| l.limb.outline());
         let up = match &setup.limb {
             Some(l) if l.posture.gravity_up => -1.0,
@@ -182,7 +194,7 @@ impl Recorder {
             &[0.005],
         );
         static_geometry(&mut t, setup, up);
-        t.layout = Some(layout(step.is_some(), resistance.is_some()));
+        t.layout = Some(layout(step.is_some(), resistance.is_some(), body.is_some()));
         let f_max = 2.0 * setup.file.controller.tension_ref_n;
         (
             Self {
@@ -196,6 +208,7 @@ impl Recorder {
                 strain,
                 step,
                 resistance,
+                body,
                 limb_track,
                 joints,
                 pulleys,
@@ -261,6 +274,11 @@ impl Recorder {
         } else if let Some(ids) = &self.resistance {
             t.push(ids[0], f64::NAN);
             t.push(ids[1], f64::NAN);
+        }
+        if let (Some(ids), Some(b)) = (&self.body, &s.body) {
+            t.push(ids[0], b.reflex_nm);
+            t.push(ids[1], b.passive_nm);
+            t.push(ids[2], b.total_nm());
         }
         let w = |p: [f64; 2]| [p[0], self.up * p[1]];
         match &self.outline {
@@ -345,8 +363,9 @@ fn proximal_and_bed(l: &LimbSetup, up: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
 }
 
 /// The view: in a step test, pulley 1's step response takes the pulley plot's place (which
-/// moves to a tab beside the torques).
-fn layout(step: bool, resisted: bool) -> Layout {
+/// moves to a tab beside the torques); with a `[patient]`, its torques at the joint under the
+/// forces.
+fn layout(step: bool, resisted: bool, patient: bool) -> Layout {
     Layout::Horizontal(
         vec![
             Layout::Vertical(vec![
@@ -369,11 +388,19 @@ fn layout(step: bool, resisted: bool) -> Layout {
                 },
                 Layout::time_series("Elevator heights and references (mm)", "/plots/elevator_mm"),
             ]),
-            Layout::Vertical(vec![
-                Layout::time_series(
+            Layout::Vertical(
+                [Layout::time_series(
                     "Patient force: estimated, applied, thresholds (N)",
                     "/plots/force_n",
-                ),
+                )]
+                .into_iter()
+                .chain(patient.then(|| {
+                    Layout::time_series(
+                        "Patient's joint torques: reflex, tissue, total (N·m)",
+                        "/plots/patient_nm",
+                    )
+                }))
+                .chain([
                 Layout::time_series("Load cells (N)", "/plots/load_cell_n"),
                 Layout::time_series("State (1-5 flexion, 6-10 extension)", "/plots/state"),
                 Layout::Tabs(
@@ -396,7 +423,9 @@ fn layout(step: bool, resisted: bool) -> Layout {
                     }))
                     .collect(),
                 ),
-            ]),
+                ])
+                .collect(),
+            ),
         ],
         vec![0.36, 0.34, 0.30],
     )

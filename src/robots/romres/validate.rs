@@ -284,7 +284,7 @@ impl Replay {
             tau[p.pulley[i]] += l.motor_nm[i] + self.pulley_sign[i] * torque_ccw;
             tau[p.elevator[i]] += l.drive_n[i] - f[1];
         }
-        tau[p.limb] += l.patient_n * limb_len;
+        tau[p.limb] += l.patient_n * limb_len + l.body_nm;
         tau
     }
 
@@ -310,6 +310,9 @@ impl Replay {
         if l.patient_n != 0.0 {
             let th = q[p.limb];
             w.apply_force_at_frame(p.splint, [-l.patient_n * th.sin(), l.patient_n * th.cos()]);
+        }
+        if l.body_nm != 0.0 {
+            w.apply_joint_effort(p.limb, l.body_nm);
         }
     }
 }

@@ -156,6 +156,9 @@ pub struct MachineSettings {
     pub f_sa_n: f64,
     /// W, the exercise's limb speed, rad/s.
     pub speed_radps: f64,
+    /// The passive states' limb speed while the force calculator calibrates (no force yet),
+    /// rad/s (rehabsim's: a spastic limb is relaxed only when moved slowly).
+    pub calibration_speed_radps: f64,
     /// Time between impulsive reversals, s (0: none).
     pub impulse_period_s: f64,
     /// Length of one reversal, s.
@@ -347,6 +350,9 @@ impl Machine {
                 >= s.impulse_period_s - s.impulse_duration_s;
         let limb_rate = match next.mode {
             Mode::Passive if impulse => -sign * s.impulse_speed_radps,
+            Mode::Passive | Mode::PassiveOutside if force_n.is_none() => {
+                sign * s.calibration_speed_radps
+            }
             Mode::Passive | Mode::PassiveOutside => sign * s.speed_radps,
             Mode::ActiveAssisted | Mode::ActiveResisted => sign * s.assist_speed_radps,
             Mode::Spasticity => -sign * s.spasticity_speed_radps,
@@ -379,6 +385,7 @@ mod tests {
             f_aa_n: 2.0,
             f_sa_n: -20.0,
             speed_radps: 0.8 * DEG,
+            calibration_speed_radps: 0.8 * DEG,
             impulse_period_s: 10.0,
             impulse_duration_s: 0.25,
             impulse_speed_radps: 0.8 * DEG,

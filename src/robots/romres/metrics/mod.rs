@@ -2,6 +2,7 @@
 //! physics, what the state machine did and how quickly it saw the dummy's pushes, how well the
 //! force calculator estimated the force really applied, and the energy book of the whole rig.
 
+mod reflex;
 mod resisted;
 mod step;
 mod tables;
@@ -13,6 +14,8 @@ use crate::cosim::tracking::{Running, Window};
 use crate::metrics::Metrics;
 use std::collections::BTreeMap;
 
+pub(super) use reflex::Body;
+pub use reflex::{REVERSAL_WINDOW_S, TENSION_RATE_FILTER_S};
 pub(super) use resisted::Resisted;
 pub(super) use step::StepJudge;
 pub use step::{FINAL_WINDOW_S, SIGN_DEAD_BAND};
@@ -60,9 +63,12 @@ fn by_name(m: &mut Metrics, key: &str, values: Option<Vec<f64>>) {
 /// Every key a ROMRES run can write, flattened as in the tables (`key.name` for a per-name
 /// metric; the state transitions, named by the states a run visits, aside): the step test's
 /// and the Table B.1 comparison's too, and those of the features `file` configures (the
-/// resisted exercise's, a `[limb]`'s, Table B.2's or B.3's).
-pub fn names(file: &RomresFile) -> Vec<String> {
+/// resisted exercise's, a `[limb]`'s, Table B.2's or B.3's, a `patient`'s: the patient layer's).
+pub fn names(file: &RomresFile, patient: bool) -> Vec<String> {
     let mut acc = Accumulator::new(file, Vec::new());
+    if patient {
+        acc.body = Some(Body::new(1.0, -1.0, 0.0));
+    }
     acc.table = Some(TableComparison::new());
     if file.limb.is_some() {
         acc.placement = Some([[0.0; 2]; 2]);
@@ -144,6 +150,8 @@ pub(super) struct Accumulator {
     min_tension_n: Option<Option<f64>>,
     /// A `[limb]` exercise's towers: each pulley's x and each elevator's zero, m.
     pub(super) placement: Option<[[f64; 2]; 2]>,
+    /// The patient layer's figures, with a `[patient]`.
+    pub(super) body: Option<Body>,
 }
 
 /// The energy book: what went in and out, against what the rig holds.
@@ -203,6 +211,7 @@ impl Accumulator {
             thresholds_n: [file.controller.f_aa_n, file.controller.f_sa_n],
             min_tension_n: (resisted || file.limb.is_some()).then_some(None),
             placement: None,
+            body: None,
         }
     }
 
@@ -501,6 +510,9 @@ impl Accumulator {
         if let Some([x, zero]) = self.placement {
             by_name(&mut m, "rig_pulley_x_m", Some(x.to_vec()));
             by_name(&mut m, "rig_elevator_zero_m", Some(zero.to_vec()));
+        }
+        if let Some(b) = &self.body {
+            b.write(&mut m);
         }
         m
     }

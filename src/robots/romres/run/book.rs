@@ -1,5 +1,5 @@
 //! The energy book of the whole rig: every step, the work the motors, the elevator drives and
-//! the patient put in and what friction, joint damping and the cables' damping took, against
+//! the patient (the scripted forces and the patient layer's torques) put in and what friction, joint damping and the cables' damping took, against
 //! the rig's energy (every body's motion and height, and the cables' elastic energy).
 
 use super::{RomresPlant, BOOK_EVERY};
@@ -63,7 +63,8 @@ impl RomresPlant<'_> {
             lost += cable_loss[i] * dt;
             moved += w_motor.abs() + w_drive.abs();
         }
-        let w_patient = self.loads.patient_n * setup.geometry.limb_length_m * dq(p.limb);
+        let w_patient = (self.loads.patient_n * setup.geometry.limb_length_m + self.loads.body_nm)
+            * dq(p.limb);
         input += w_patient;
         moved += w_patient.abs();
         // The joints' own damping and Coulomb friction (the URDF's), which the engine applies:

@@ -20,13 +20,14 @@
 //!   tensions in the physics, with noise) and the angle measurement unit (the limb's angle in
 //!   the physics, delayed, with noise).
 
+mod body;
 mod book;
 mod driver;
 mod resistance;
 
 use super::controller::machine::Mode;
 use super::controller::{Command, Controller, Sensors};
-use super::metrics::{Accumulator, AppliedPush};
+use super::metrics::{Accumulator, AppliedPush, Body};
 use super::recording::{Recorder, Sample};
 use super::setup::Setup;
 use crate::cosim::noise::{Delay, Gaussian};
@@ -47,6 +48,8 @@ pub struct AppliedLoads {
     pub drive_n: [f64; 2],
     /// The dummy's force at the splint, N (towards flexion).
     pub patient_n: f64,
+    /// The patient layer's torque on the limb joint, N·m (towards flexion).
+    pub body_nm: f64,
     /// Each cable's force on the splint (world frame, N); its pulley takes the opposite.
     pub cable_on_splint_n: [[f64; 2]; 2],
     /// Where each cable leaves its pulley (the tangent point), from the pulley's centre, m.
@@ -124,6 +127,8 @@ struct RomresPlant<'a> {
     step_start: Option<[f64; 3]>,
     /// The exercise's direction in the last command (±1).
     direction: f64,
+    /// The patient layer's state (`[patient]`), if the scenario has one.
+    body: Option<crate::human::patient::PatientState>,
 }
 
 impl RomresPlant<'_> {
@@ -256,16 +261,11 @@ impl Plant for RomresPlant<'_> {
                 );
             }
         }
-        self.acc.control_step(
-            at.t_s,
-            cmd,
-            theta,
-            psi,
-            h,
-            self.patient_n,
-            angle_to_normal,
-            lead,
-        );
+        let applied_n = self.patient_n + self.body_force_n();
+        self.acc.control_step(at.t_s, cmd, theta, psi, h, applied_n, angle_to_normal, lead);
+        if let Some(b) = self.acc.body.as_mut() {
+            b.control_step(at.t_s, cmd);
+        }
         self.direction = cmd.state.direction.sign();
         let t = cmd.pulley_torque_nm;
         let fp = cmd.force_estimate_n.unwrap_or(f64::NAN);
@@ -302,13 +302,14 @@ impl Plant for RomresPlant<'_> {
                         psi,
                         elevator: h,
                         load_cell_n: sensors.load_cell_n,
-                        applied_force_n: self.patient_n,
+                        applied_force_n: applied_n,
                         cmd,
                         cables: self.tensions,
                         pulley_centre: [centre(0), centre(1)],
                         splint: world.frame_position(p.splint),
                         strain: [self.tensions[0].strain(), self.tensions[1].strain()],
                         resistance_nm: self.acc.resistance_now(),
+                        body: self.body.as_ref().map(|b| b.out[0]),
                     },
                 );
             }
@@ -322,7 +323,7 @@ impl Plant for RomresPlant<'_> {
         state: &JointState,
         _cmd: &Command,
         step: u64,
-        _t_s: f64,
+        t_s: f64,
     ) {
         let setup = self.setup;
         let p = &setup.parts;
@@ -370,6 +371,7 @@ impl Plant for RomresPlant<'_> {
             world.apply_force_at_frame(p.splint, [self.patient_n * n[0], self.patient_n * n[1]]);
         }
         self.loads.patient_n = self.patient_n;
+        self.body_torque(world, state, t_s);
         if let Some(log) = self.log.as_mut().filter(|l| step >= l.from_step) {
             if log.steps.is_empty() {
                 log.start = (state.q.clone(), state.qd.clone());
@@ -400,6 +402,10 @@ impl Plant for RomresPlant<'_> {
             self.state_mode == Mode::Passive,
         );
         self.extras(world.dt_s(), state, t_s);
+        if let (Some(b), Some(body)) = (self.acc.body.as_mut(), self.body.as_ref()) {
+            let tension = [self.tensions[0].tension_n, self.tensions[1].tension_n];
+            b.physics_step(t_s, world.dt_s(), &body.out[0], tension);
+        }
         self.book_after(world, state);
     }
 }
@@ -532,7 +538,13 @@ impl Setup {
             meter: None,
             step_start: None,
             direction: 1.0,
+            body: self.patient_state(&q0),
         };
+        if self.patient.is_some() {
+            let c = &self.file.controller;
+            let l = self.geometry.limb_length_m;
+            plant.acc.body = Some(Body::new(l, c.f_sa_n, c.calibration_s));
+        }
         if plant.acc.resisted() {
             let link = &self.model.links[self.model.joints[p.limb].child];
             plant.meter = Some(resistance::JointTorqueMeter::new(

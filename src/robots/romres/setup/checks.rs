@@ -108,9 +108,13 @@ pub(super) fn check_exercise(
             check_all(scenario, "exercise", &[(key, v, 0.0..max, speed)])?;
         }
     }
-    if let Some(v) = ex.assist_speed_deg_per_s {
-        let key = "assist_speed_deg_per_s";
-        check_all(scenario, "exercise", &[(key, v, 1e-3..max, speed)])?;
+    for (key, value) in [
+        ("assist_speed_deg_per_s", ex.assist_speed_deg_per_s),
+        ("calibration_speed_deg_per_s", ex.calibration_speed_deg_per_s),
+    ] {
+        if let Some(v) = value {
+            check_all(scenario, "exercise", &[(key, v, 1e-3..max, speed)])?;
+        }
     }
     check_resistance(scenario, ex)
 }
@@ -297,13 +301,14 @@ pub(super) fn check_controller(
         ],
     )?;
     let (lo, hi) = (ex.theta_min_deg.to_radians(), ex.theta_max_deg.to_radians());
-    let sweep_s = 2.0 * (hi - lo) / ex.speed_deg_per_s.to_radians();
+    let w = ex.calibration_speed_deg_per_s.unwrap_or(ex.speed_deg_per_s);
+    let sweep_s = 2.0 * (hi - lo) / w.to_radians();
     if c.calibration_s < sweep_s {
         return Err(scenario.error_at(
             "controller.calibration_s",
             format!(
                 "controller.calibration_s = {} s is shorter than one cycle of the range: {}..{} deg both ways at {} deg/s takes {:.1} s, and the lookup table F_g(theta) needs all of it",
-                c.calibration_s, ex.theta_min_deg, ex.theta_max_deg, ex.speed_deg_per_s, sweep_s
+                c.calibration_s, ex.theta_min_deg, ex.theta_max_deg, w, sweep_s
             ),
         ));
     }

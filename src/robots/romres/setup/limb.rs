@@ -21,6 +21,7 @@ use super::placement::{self, Placement};
 use crate::error::Result;
 use crate::human::anthropometry::{Sex, HEIGHT_RANGE_M, MASS_RANGE_KG};
 use crate::human::limb::{Limb, LimbJoint, UrdfNames};
+use crate::human::patient::{PatientModel, PatientSection, Subject};
 use crate::human::rom;
 use crate::model::PlanarModel;
 use crate::robots::romres::config::{LimbSection, RomresFile};
@@ -427,4 +428,36 @@ pub fn place(
     }
     setup.placement = p;
     Ok(())
+}
+
+/// `[patient]` on the limb's joint: the patient layer's model of `[limb]`'s joint, of its
+/// `[subject]` (`None` when the section asks for nothing). A joint section for another joint is
+/// an error naming the key; so is a `[patient]` without `[limb]` (a URDF's limb, the dummy arm
+/// or the identified subject, is no joint the patient layer knows).
+pub fn patient_model(
+    scenario: &Scenario,
+    file: &RomresFile,
+    limb: Option<&LimbSetup>,
+) -> Result<Option<PatientModel>> {
+    let (Some(l), Some(subject)) = (limb, file.subject.as_ref()) else {
+        if file.patient != PatientSection::default() {
+            return Err(scenario.error_at(
+                "patient",
+                "[patient] acts on the joint of [limb] (with its [subject]), and there is no [limb]: the URDF's limb is no joint the patient layer knows",
+            ));
+        }
+        return Ok(None);
+    };
+    let sex = if subject.sex == "female" {
+        Sex::Female
+    } else {
+        Sex::Male
+    };
+    let who = Subject {
+        mass_kg: subject.mass_kg,
+        height_m: subject.height_m,
+        sex,
+    };
+    let robot = format!("ROMRES {} exercise", l.posture.joint.name());
+    PatientModel::resolve(scenario, &file.patient, &robot, &[l.posture.joint], who)
 }

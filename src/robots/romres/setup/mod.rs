@@ -69,6 +69,8 @@ pub struct Setup {
     pub limb: Option<limb::LimbSetup>,
     /// Gravity in the rig's frame, m/s²: down, or up where the posture turns the rig over.
     pub gravity_mps2: [f64; 2],
+    /// The patient layer's model of `[limb]`'s joint (`[patient]`), if it asks for anything.
+    pub patient: Option<crate::human::patient::PatientModel>,
 }
 
 impl Setup {
@@ -117,11 +119,13 @@ impl Setup {
         if let Some(step) = &file.step {
             check_step(scenario, step)?;
         }
+        let patient = limb::patient_model(scenario, &file, limb.as_ref())?;
         let controller = controller_settings(&file, geometry, travel_m);
         let g = file.physics.gravity_mps2;
         Ok(Self {
             gravity_mps2: limb.as_ref().map_or([0.0, -g], |l| l.gravity_mps2(g)),
             limb,
+            patient,
             elevator_mass_kg: elevator_masses(&model, &parts),
             psi_offset_rad: identify::fit().psi_offset_rad,
             schedule,
@@ -320,6 +324,7 @@ fn controller_settings(
         f_aa_n: c.f_aa_n,
         f_sa_n: c.f_sa_n,
         speed_radps: ex.speed_deg_per_s.to_radians(),
+        calibration_speed_radps: speed(ex.calibration_speed_deg_per_s),
         impulse_period_s: ex.impulse_period_s,
         impulse_duration_s: ex.impulse_duration_s,
         impulse_speed_radps: speed(ex.impulse_speed_deg_per_s),
