@@ -401,28 +401,31 @@ fn layout(step: bool, resisted: bool, patient: bool) -> Layout {
                     )
                 }))
                 .chain([
-                Layout::time_series("Load cells (N)", "/plots/load_cell_n"),
-                Layout::time_series("State (1-5 flexion, 6-10 extension)", "/plots/state"),
-                Layout::Tabs(
-                    [
-                        Layout::time_series("Motor torques and observer (N·m)", "/plots/torque_nm"),
-                        Layout::time_series("Cable strain (%)", "/plots/strain_pct"),
-                    ]
-                    .into_iter()
-                    .chain(resisted.then(|| {
-                        Layout::time_series(
-                            "Resistance: commanded, delivered (N·m)",
-                            "/plots/resistance_nm",
-                        )
-                    }))
-                    .chain(step.then(|| {
-                        Layout::time_series(
-                            "Pulley angles and references (rad)",
-                            "/plots/pulley_rad",
-                        )
-                    }))
-                    .collect(),
-                ),
+                    Layout::time_series("Load cells (N)", "/plots/load_cell_n"),
+                    Layout::time_series("State (1-5 flexion, 6-10 extension)", "/plots/state"),
+                    Layout::Tabs(
+                        [
+                            Layout::time_series(
+                                "Motor torques and observer (N·m)",
+                                "/plots/torque_nm",
+                            ),
+                            Layout::time_series("Cable strain (%)", "/plots/strain_pct"),
+                        ]
+                        .into_iter()
+                        .chain(resisted.then(|| {
+                            Layout::time_series(
+                                "Resistance: commanded, delivered (N·m)",
+                                "/plots/resistance_nm",
+                            )
+                        }))
+                        .chain(step.then(|| {
+                            Layout::time_series(
+                                "Pulley angles and references (rad)",
+                                "/plots/pulley_rad",
+                            )
+                        }))
+                        .collect(),
+                    ),
                 ])
                 .collect(),
             ),

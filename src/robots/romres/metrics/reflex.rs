@@ -103,7 +103,13 @@ impl Body {
 
     /// After a physics step of `dt_s` ending at `t_s`: the body's torques over it and the
     /// cables' tensions after it (N).
-    pub(crate) fn physics_step(&mut self, t_s: f64, dt_s: f64, out: &JointTorques, tension: [f64; 2]) {
+    pub(crate) fn physics_step(
+        &mut self,
+        t_s: f64,
+        dt_s: f64,
+        out: &JointTorques,
+        tension: [f64; 2],
+    ) {
         let on = out.reflex_nm.abs() > REFLEX_ON_NM;
         if on && !self.active && t_s >= self.from_s {
             self.episodes += 1;
@@ -186,9 +192,6 @@ impl Body {
             "max_tension_rate_at_reversal_n_per_s",
             self.reversal_rate.max_abs(),
         );
-        m.maybe(
-            "max_tension_rate_at_turn_n_per_s",
-            self.turn_rate.max_abs(),
-        );
+        m.maybe("max_tension_rate_at_turn_n_per_s", self.turn_rate.max_abs());
     }
 }

@@ -1,6 +1,7 @@
 //! The energy book of the whole rig: every step, the work the motors, the elevator drives and
-//! the patient (the scripted forces and the patient layer's torques) put in and what friction, joint damping and the cables' damping took, against
-//! the rig's energy (every body's motion and height, and the cables' elastic energy).
+//! the patient (the scripted forces and the patient layer's torques) put in and what friction,
+//! joint damping and the cables' damping took, against the rig's energy (every body's motion
+//! and height, and the cables' elastic energy).
 
 use super::{RomresPlant, BOOK_EVERY};
 use crate::cosim::JointState;
@@ -63,8 +64,8 @@ impl RomresPlant<'_> {
             lost += cable_loss[i] * dt;
             moved += w_motor.abs() + w_drive.abs();
         }
-        let w_patient = (self.loads.patient_n * setup.geometry.limb_length_m + self.loads.body_nm)
-            * dq(p.limb);
+        let w_patient =
+            (self.loads.patient_n * setup.geometry.limb_length_m + self.loads.body_nm) * dq(p.limb);
         input += w_patient;
         moved += w_patient.abs();
         // The joints' own damping and Coulomb friction (the URDF's), which the engine applies:

@@ -262,7 +262,8 @@ impl Plant for RomresPlant<'_> {
             }
         }
         let applied_n = self.patient_n + self.body_force_n();
-        self.acc.control_step(at.t_s, cmd, theta, psi, h, applied_n, angle_to_normal, lead);
+        self.acc
+            .control_step(at.t_s, cmd, theta, psi, h, applied_n, angle_to_normal, lead);
         if let Some(b) = self.acc.body.as_mut() {
             b.control_step(at.t_s, cmd);
         }

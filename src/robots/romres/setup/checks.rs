@@ -110,7 +110,10 @@ pub(super) fn check_exercise(
     }
     for (key, value) in [
         ("assist_speed_deg_per_s", ex.assist_speed_deg_per_s),
-        ("calibration_speed_deg_per_s", ex.calibration_speed_deg_per_s),
+        (
+            "calibration_speed_deg_per_s",
+            ex.calibration_speed_deg_per_s,
+        ),
     ] {
         if let Some(v) = value {
             check_all(scenario, "exercise", &[(key, v, 1e-3..max, speed)])?;
