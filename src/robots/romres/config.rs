@@ -45,9 +45,16 @@ pub struct RomresFile {
     /// `[sensors]`.
     #[serde(default)]
     pub sensors: SensorSection,
-    /// `[patient]`: the scripted dummy arm.
+    /// `[scripted]`: the scripted forces at the splint: the motorised dummy arm's pushes, or a
+    /// subject's pushes and drive as a script (the patient layer's `[patient]` is the body that
+    /// reacts).
     #[serde(default)]
-    pub patient: PatientSection,
+    pub scripted: ScriptedSection,
+    /// `[patient]`: the patient layer's impairments of the limb's joint (spasticity, tissue,
+    /// weakness, ...), the same keys for every robot (see [`crate::human::patient`]); only with
+    /// `[limb]`, at its joint.
+    #[serde(default)]
+    pub patient: crate::human::patient::PatientSection,
     /// `[initial]`: `limb_deg`; the elevators and pulleys start where the geometry puts them.
     pub initial: InitialSection,
     /// `[metrics]`.
@@ -173,6 +180,12 @@ pub struct ExerciseSection {
     /// Speed in the spasticity state, deg/s (default: W).
     #[serde(default)]
     pub spasticity_speed_deg_per_s: Option<f64>,
+    /// Speed of the passive exercise while the force calculator calibrates (the first,
+    /// relaxed cycle), deg/s (default: W). A spastic limb is relaxed only when moved slowly:
+    /// its stretch reflex is velocity dependent, and a reflex in the calibration would enter
+    /// the table F_g(θ) as the limb's weight.
+    #[serde(default)]
+    pub calibration_speed_deg_per_s: Option<f64>,
     /// Speed of the reference in the active state, deg/s (default: W; "the constant velocity
     /// references for each state can be configured by the user", section 4.1).
     #[serde(default)]
@@ -325,21 +338,21 @@ impl Default for SensorSection {
     }
 }
 
-/// `[patient]`: the motorised dummy arm's script, or the subject's.
+/// `[scripted]`: the motorised dummy arm's script, or the subject's.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct PatientSection {
+pub struct ScriptedSection {
     /// Pushes, in time order.
     pub push: Vec<Push>,
     /// A patient who drives the limb along its motion (the active-resisted exercise).
     pub drive: Option<Drive>,
 }
 
-/// `[patient.drive]`: from `start_s` to `end_s` the patient pushes at the splint,
+/// `[scripted.drive]`: from `start_s` to `end_s` the patient pushes at the splint,
 /// perpendicular to the limb, with `force_n` in the direction they feel the limb move: the
 /// sign of its rate low-passed over `reaction_s`, kept while that rate is within a dead band
-/// of a tenth of the exercise's speed (a scripted force at the splint: the voluntary effort
-/// models of a shared patient layer are not yet).
+/// of a tenth of the exercise's speed (a scripted force at the splint, not the patient
+/// layer's voluntary effort).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Drive {

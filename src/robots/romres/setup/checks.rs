@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::model::PlanarModel;
 use crate::robots::romres::config::{
     Active, CableSection, ControllerSection, ElevatorSection, ExerciseSection, InitialSection,
-    MetricsSection, PatientSection, SensorSection, StepSection,
+    MetricsSection, ScriptedSection, SensorSection, StepSection,
 };
 use crate::robots::romres::geometry::Geometry;
 use crate::robots::romres::metrics::FINAL_WINDOW_S;
@@ -108,9 +108,16 @@ pub(super) fn check_exercise(
             check_all(scenario, "exercise", &[(key, v, 0.0..max, speed)])?;
         }
     }
-    if let Some(v) = ex.assist_speed_deg_per_s {
-        let key = "assist_speed_deg_per_s";
-        check_all(scenario, "exercise", &[(key, v, 1e-3..max, speed)])?;
+    for (key, value) in [
+        ("assist_speed_deg_per_s", ex.assist_speed_deg_per_s),
+        (
+            "calibration_speed_deg_per_s",
+            ex.calibration_speed_deg_per_s,
+        ),
+    ] {
+        if let Some(v) = value {
+            check_all(scenario, "exercise", &[(key, v, 1e-3..max, speed)])?;
+        }
     }
     check_resistance(scenario, ex)
 }
@@ -297,13 +304,14 @@ pub(super) fn check_controller(
         ],
     )?;
     let (lo, hi) = (ex.theta_min_deg.to_radians(), ex.theta_max_deg.to_radians());
-    let sweep_s = 2.0 * (hi - lo) / ex.speed_deg_per_s.to_radians();
+    let w = ex.calibration_speed_deg_per_s.unwrap_or(ex.speed_deg_per_s);
+    let sweep_s = 2.0 * (hi - lo) / w.to_radians();
     if c.calibration_s < sweep_s {
         return Err(scenario.error_at(
             "controller.calibration_s",
             format!(
                 "controller.calibration_s = {} s is shorter than one cycle of the range: {}..{} deg both ways at {} deg/s takes {:.1} s, and the lookup table F_g(theta) needs all of it",
-                c.calibration_s, ex.theta_min_deg, ex.theta_max_deg, ex.speed_deg_per_s, sweep_s
+                c.calibration_s, ex.theta_min_deg, ex.theta_max_deg, w, sweep_s
             ),
         ));
     }
@@ -445,20 +453,20 @@ pub(super) fn check_initial(
     Ok(())
 }
 
-/// `[patient]`: each push's start, length and force; the driving patient's.
-pub(super) fn check_patient(scenario: &Scenario, patient: &PatientSection) -> Result<()> {
-    if let Some(d) = &patient.drive {
+/// `[scripted]`: each push's start, length and force; the driving patient's.
+pub(super) fn check_scripted(scenario: &Scenario, scripted: &ScriptedSection) -> Result<()> {
+    if let Some(d) = &scripted.drive {
         let end = d.end_s.unwrap_or(1e6);
         check_all(
             scenario,
-            "patient.drive",
+            "scripted.drive",
             &[
                 ("start_s", d.start_s, 0.0..1e6, "a start time (s)"),
                 (
                     "end_s",
                     end,
                     d.start_s + 1e-3..1e6 + 1.0,
-                    "an end time after patient.drive.start_s (s)",
+                    "an end time after scripted.drive.start_s (s)",
                 ),
                 (
                     "force_n",
@@ -470,10 +478,10 @@ pub(super) fn check_patient(scenario: &Scenario, patient: &PatientSection) -> Re
             ],
         )?;
     }
-    for (k, p) in patient.push.iter().enumerate() {
+    for (k, p) in scripted.push.iter().enumerate() {
         check_all(
             scenario,
-            &format!("patient.push[{k}]"),
+            &format!("scripted.push[{k}]"),
             &[
                 ("start_s", p.start_s, 0.0..1e6, "a start time (s)"),
                 ("duration_s", p.duration_s, 1e-3..1e4, "a push's length (s)"),
