@@ -1,7 +1,7 @@
 //! Every section of the six-bar's files, as they are read (`serde`, unknown keys refused):
 //! the run scenario ([`SixbarFile`]: the shared `[scenario]`, `[physics]`, `[record]`, then
 //! `[model]`, `[motor]`, `[controller]` with `[controller.stiffness]`, `[sensors]`,
-//! `[initial]`, `[metrics]`, `[subject]`, `[human]`, `[braces]`, `[estimator]`,
+//! `[initial]`, `[metrics]`, `[subject]`, `[human]`, `[braces]`, `[patient]`, `[estimator]`,
 //! `[bilateral]`, `[reference]`), the validation scenario ([`ValidateFile`]) and the estimator's training
 //! file ([`TrainingFile`]).
 //!
@@ -40,6 +40,11 @@ crate::scenario_file! {
         /// `[braces]`: the straps and load cells (needs `[subject]`).
         #[serde(default)]
         pub braces: Option<BracesSection>,
+        /// `[patient]`: the shared patient layer's impairments of the leg(s) strapped in
+        /// (hip and knee; the keys every robot reads, [`crate::human::patient`]; needs
+        /// `[subject]`).
+        #[serde(default)]
+        pub patient: crate::human::patient::PatientSection,
         /// `[estimator]`: the human-torque estimator the stiffness controller uses.
         #[serde(default)]
         pub estimator: Option<EstimatorSection>,

@@ -59,6 +59,9 @@ pub struct Human {
     /// How far the leg's gait cycle lags the crank's, a fraction (0 for the one-leg trainer's
     /// leg and the bilateral's right; its gait fraction is crank / 2π − phase).
     pub phase: f64,
+    /// The patient layer's model of this leg (`[patient]`), if it is impaired
+    /// ([`super::patient`]).
+    pub patient: Option<crate::human::patient::PatientModel>,
 }
 
 /// Which leg of the trainer a [`Human`] is: the suffix of its names and its gait's lag.
@@ -218,6 +221,7 @@ impl Human {
             links,
             initial: (hq, hqd),
             phase: side.phase,
+            patient: None,
         };
         Ok((human, model))
     }

@@ -14,6 +14,8 @@
 //!   engine, the run's metrics over whole gait cycles, and what a recording shows;
 //! - [`validate`]: the 1-DOF model against the engine, and I(q) identified from it;
 //! - [`human`]: the subject's leg strapped in by two braces, with load cells (part 2);
+//! - [`patient`]: the shared patient layer (`[patient]`: weakness, spasticity, fatigue, …)
+//!   in the leg(s), and what a run measures of it;
 //! - [`estimator`], [`training`]: the human-torque estimator h of Eqs. 9–12 and
 //!   `rehabsim train-estimator`;
 //! - [`command`]: `rehabsim synth-sixbar`;
@@ -25,9 +27,9 @@
 //! The modules import one another without a cycle: `config`, `gait`, `geometry` and
 //! `metrics` import none of the others; `model` and `urdf` the geometry; `synthesis` the gait
 //! and the geometry; `estimator` the config; the `controller` the config, the estimator and
-//! the model; `human` the config, gait, geometry and model; `bilateral` the config, geometry,
+//! the model; `human` the config, gait, geometry and model; `patient` the config; `bilateral` the config, geometry,
 //! model and urdf; `bilateral_metrics` the metrics; `setup` the bilateral, config, controller,
-//! estimator, gait, human, model and urdf; `recording` and `bilateral_recording` the
+//! estimator, gait, human, model, patient and urdf; `recording` and `bilateral_recording` the
 //! controller, geometry and setup (the bilateral's also the recording and its metrics' side
 //! names); `run`, `validate`, `training` and `command` sit on top.
 
@@ -43,6 +45,7 @@ pub mod geometry;
 pub mod human;
 pub mod metrics;
 pub mod model;
+pub mod patient;
 pub mod recording;
 pub mod run;
 pub mod setup;
@@ -79,10 +82,14 @@ impl Prepared for Setup {
 
     fn metric_names(&self) -> Vec<String> {
         let (human, estimator) = (self.human.is_some(), self.estimator.is_some());
-        match self.left {
+        let mut names = match self.left {
             None => metrics::metric_names(human, estimator),
             Some(_) => bilateral_metrics::metric_names(human, estimator),
+        };
+        if self.has_patient() {
+            names.extend(patient::METRICS.iter().map(|k| k.to_string()));
         }
+        names
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

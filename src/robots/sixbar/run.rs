@@ -20,6 +20,7 @@ use super::geometry::{Design, Pose};
 use super::human::Human;
 use super::metrics::{Accumulator, Instant};
 use super::model::Linkage;
+use super::patient::{Body, Figures, Instant as PatientInstant};
 use super::recording::{HumanSample, Recorder, Sample};
 use super::setup::Setup;
 use super::urdf::SIDE_SUFFIXES;
@@ -100,6 +101,8 @@ struct HumanPlant<'a> {
     truth_nm: f64,
     /// The leg's hip and knee flexion, rad.
     leg: [f64; 2],
+    /// The patient layer in the leg (`[patient]`), if it is impaired.
+    body: Option<Body<'a>>,
 }
 
 /// One linkage on the crank and the leg strapped into it.
@@ -172,8 +175,9 @@ impl SidePlant<'_> {
     }
 
     /// The leg's joint torques and its braces, for this physics step.
-    fn actuate(&self, world: &mut World, state: &JointState, crank: usize, t_s: f64) {
-        let Some(h) = &self.human else {
+    fn actuate(&mut self, world: &mut World, state: &JointState, crank: usize, t_s: f64) {
+        let fraction = self.fraction(state.q[crank]).rem_euclid(1.0);
+        let Some(h) = &mut self.human else {
             return;
         };
         let human = h.human;
@@ -181,13 +185,16 @@ impl SidePlant<'_> {
             human.joints.map(|j| state.q[j]),
             human.joints.map(|j| state.qd[j]),
         );
-        let tau = human.walker.torques(
+        let mut tau = human.walker.torques(
             q,
             qd,
-            self.fraction(state.q[crank]).rem_euclid(1.0),
+            fraction,
             state.qd[crank] / TAU,
             human.section.effort_at(t_s),
         );
+        if let Some(body) = &mut h.body {
+            tau = body.torques(&human.walker, t_s, (q, qd), tau);
+        }
         for (j, t) in human.joints.iter().zip(tau) {
             world.apply_joint_effort(*j, t);
         }
@@ -212,7 +219,7 @@ impl SidePlant<'_> {
 }
 
 /// The run's figures: the one-leg trainer's, or the bilateral's.
-enum Figures {
+enum Crank {
     One(Box<Accumulator>),
     Two(Box<BilateralAccumulator>),
 }
@@ -231,14 +238,37 @@ struct SixbarPlant<'a> {
     sides: Vec<SidePlant<'a>>,
     /// The load cells' noise, every leg's from the one sensor stream.
     noise: Gaussian,
-    figures: Figures,
+    figures: Crank,
     rec: Option<Rec>,
     /// Delivers the true human torque to the controller (its estimator is the truth).
     oracle: bool,
     rows: Option<Vec<TrainingRow>>,
+    /// What the run measures of its patient, with a `[patient]`.
+    patient: Option<Figures>,
 }
 
 impl SixbarPlant<'_> {
+    /// The patient's figures at a control instant: the impaired legs' together.
+    fn patient_instant(&mut self, crank_rad: f64, cmd: &Command) {
+        let Some(f) = &mut self.patient else {
+            return;
+        };
+        let bodies: Vec<&Body> = self
+            .sides
+            .iter()
+            .filter_map(|s| s.human.as_ref()?.body.as_ref())
+            .collect();
+        let n = bodies.len().max(1) as f64;
+        f.instant(PatientInstant {
+            crank_rad,
+            assistance: cmd.stiffness[1],
+            torque_nm: self.applied_nm,
+            capacity: bodies.iter().map(|b| b.capacity()).sum::<f64>() / n,
+            deficit_nm: bodies.iter().map(|b| b.deficit_nm().powi(2)).sum::<f64>().sqrt(),
+            reflex_nm: bodies.iter().map(|b| b.reflex_nm()).fold(0.0, f64::max),
+        });
+    }
+
     /// The true human torque at the crank, both legs' (N·m).
     fn truth_nm(&self) -> f64 {
         self.sides
@@ -267,11 +297,11 @@ impl SixbarPlant<'_> {
     fn take(&mut self, state: &JointState, measured: &[Measured], cmd: &Command) {
         let crank = self.crank_figures(state, cmd);
         match &mut self.figures {
-            Figures::One(acc) => {
+            Crank::One(acc) => {
                 let k = self.sides[0].figures(crank, &measured[0]);
                 acc.instant(k, measured[0].transmission);
             }
-            Figures::Two(acc) => {
+            Crank::Two(acc) => {
                 let side = |i: usize| {
                     let s: &SidePlant = &self.sides[i];
                     let mut k = s.figures(crank, &measured[i]);
@@ -416,6 +446,7 @@ impl Plant for SixbarPlant<'_> {
             .map(|s| s.measure(self.setup, world, q))
             .collect();
         self.take(state, &measured, cmd);
+        self.patient_instant(q, cmd);
         if at.sample {
             self.training_row(sensors, cmd);
             if let Some(t) = trace {
@@ -434,7 +465,7 @@ impl Plant for SixbarPlant<'_> {
         t_s: f64,
     ) {
         world.apply_joint_effort(self.crank, self.applied_nm);
-        for side in &self.sides {
+        for side in &mut self.sides {
             side.actuate(world, state, self.crank, t_s);
         }
     }
@@ -444,16 +475,16 @@ impl Plant for SixbarPlant<'_> {
             for i in 0..2 {
                 side.gaps[i] = world.loop_gap_m(side.linkage.index.loops[i]);
                 match &mut self.figures {
-                    Figures::One(acc) => acc.gap(side.gaps[i]),
-                    Figures::Two(acc) => acc.gap(n, side.gaps[i]),
+                    Crank::One(acc) => acc.gap(side.gaps[i]),
+                    Crank::Two(acc) => acc.gap(n, side.gaps[i]),
                 }
             }
             if let Some(h) = &side.human {
                 for b in &h.human.braces {
                     let stretch = b.bushing.state(world).stretch_length_m();
                     match &mut self.figures {
-                        Figures::One(acc) => acc.stretch(stretch),
-                        Figures::Two(acc) => acc.stretch(n, stretch),
+                        Crank::One(acc) => acc.stretch(stretch),
+                        Crank::Two(acc) => acc.stretch(n, stretch),
                     }
                 }
             }
@@ -514,12 +545,16 @@ impl Setup {
                 forces: [0.0; 2],
                 truth_nm: 0.0,
                 leg: [0.0; 2],
+                body: human.patient.as_ref().map(|m| {
+                    let (f, dt) = (&self.file, self.schedule.dt_s);
+                    Body::new(m, f.scenario.seed, human.initial.0, dt)
+                }),
             }),
         })
     }
 
     /// The plant's figures and recording.
-    fn observers(&self, record: bool) -> (Figures, Option<(Rec, Trace)>) {
+    fn observers(&self, record: bool) -> (Crank, Option<(Rec, Trace)>) {
         let (skip, human, est) = (
             self.file.metrics.skip_cycles,
             self.human.is_some(),
@@ -527,14 +562,14 @@ impl Setup {
         );
         match self.left {
             None => (
-                Figures::One(Box::new(Accumulator::new(skip, human, est))),
+                Crank::One(Box::new(Accumulator::new(skip, human, est))),
                 record.then(|| {
                     let (r, t) = Recorder::declare(self);
                     (Rec::One(r), t)
                 }),
             ),
             Some(_) => (
-                Figures::Two(Box::new(BilateralAccumulator::new(skip, human, est))),
+                Crank::Two(Box::new(BilateralAccumulator::new(skip, human, est))),
                 record.then(|| {
                     let (r, t) = BilateralRecorder::declare(self);
                     (Rec::Two(r), t)
@@ -567,6 +602,9 @@ impl Setup {
             rec,
             oracle: matches!(self.estimator, Some(Estimator::Truth)),
             rows: collect.then(Vec::new),
+            patient: self
+                .has_patient()
+                .then(|| Figures::new(f.metrics.skip_cycles)),
         };
         let mut controller = Controller::new(
             &f.controller,
@@ -585,10 +623,13 @@ impl Setup {
             trace,
             sink,
         )?;
-        let (metrics, per_cycle) = match &plant.figures {
-            Figures::One(acc) => (acc.finish(), acc.per_cycle()),
-            Figures::Two(acc) => (acc.finish(), acc.per_cycle()),
+        let (mut metrics, per_cycle) = match &plant.figures {
+            Crank::One(acc) => (acc.finish(), acc.per_cycle()),
+            Crank::Two(acc) => (acc.finish(), acc.per_cycle()),
         };
+        if let Some(p) = &plant.patient {
+            metrics.0.extend(p.finish().0);
+        }
         Ok((
             RunOutput {
                 per_cycle,

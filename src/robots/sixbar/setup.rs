@@ -10,9 +10,11 @@ use super::estimator::Estimator;
 use super::gait::Gait;
 use super::human::{Human, LegSide, Sections};
 use super::model::{Linkage, Shaft};
+use super::patient;
 use super::urdf::SIDE_SUFFIXES;
 use crate::cosim::Schedule;
 use crate::error::Result;
+use crate::human::patient::config::Side;
 use crate::model::PlanarModel;
 use crate::scenario::Scenario;
 
@@ -89,6 +91,7 @@ impl Setup {
             }
             None => (None, model),
         };
+        let (human, left_human) = impair(scenario, &file, human, left_human)?;
         let estimator = Estimator::from_scenario(
             scenario,
             file.estimator.as_ref(),
@@ -120,6 +123,13 @@ impl Setup {
             estimator,
             initial,
         })
+    }
+
+    /// Whether a leg strapped in has the patient layer's impairments (`[patient]`).
+    pub fn has_patient(&self) -> bool {
+        [&self.human, &self.left_human]
+            .iter()
+            .any(|h| h.as_ref().is_some_and(|h| h.patient.is_some()))
     }
 
     /// The initial joint state from the position analysis (every joint, the model's order).
@@ -284,6 +294,27 @@ fn strap_in(
     };
     let (human, model) = Human::resolve(scenario, &robot, linkage, gait, sections)?;
     Ok((Some(human), model))
+}
+
+/// The legs with `[patient]`'s impairments: the one-leg trainer's leg, or on the bilateral
+/// trainer the side(s) `patient.side` names ([`super::patient`]).
+fn impair(
+    scenario: &Scenario,
+    file: &SixbarFile,
+    right: Option<Human>,
+    left: Option<Human>,
+) -> Result<(Option<Human>, Option<Human>)> {
+    // Checked once whatever the legs: a section for a robot without a leg is an error.
+    patient::resolve(scenario, file, None)?;
+    let bilateral = file.bilateral.is_some();
+    let with = |h: Option<Human>, side: Side| -> Result<Option<Human>> {
+        h.map(|mut h| {
+            h.patient = patient::resolve(scenario, file, bilateral.then_some(side))?;
+            Ok(h)
+        })
+        .transpose()
+    };
+    Ok((with(right, Side::Right)?, with(left, Side::Left)?))
 }
 
 /// A linkage on the crank and the leg strapped into it, if any.
