@@ -70,6 +70,8 @@ struct Humans {
     torque: [SeriesId; 2],
     stiffness: SeriesId,
     assistance: [SeriesId; 2],
+    /// The impaired legs' mean residual capacity, with a `[patient]`.
+    capacity: Option<SeriesId>,
     legs: TrackId,
     braces: TrackId,
 }
@@ -158,7 +160,7 @@ fn side_series(t: &mut Trace, i: usize, human: bool) -> SideSeries {
 }
 
 /// The crank's human series and the legs' tracks.
-fn humans(t: &mut Trace) -> Humans {
+fn humans(t: &mut Trace, patient: bool) -> Humans {
     Humans {
         torque: [
             t.add_plot_series("human_torque_nm", "nm", "human", "true", rgb(235, 235, 235)),
@@ -175,6 +177,9 @@ fn humans(t: &mut Trace) -> Humans {
             t.add_plot_series("assistance", "", "assistance", "a", style::BLUE),
             t.add_plot_series("assistance", "", "human", "effort", style::GREEN),
         ],
+        capacity: patient.then(|| {
+            t.add_plot_series("assistance", "", "patient", "capacity RC", style::RED)
+        }),
         legs: t.add_track(
             &entity("human_legs"),
             GeometryKind::Strip { strips: 2 },
@@ -237,7 +242,7 @@ impl BilateralRecorder {
             &[[style::INK; 8], [rgb(120, 120, 120); 8]].concat(),
             &[[0.012f32; 8], [0.008; 8]].concat(),
         );
-        let human = human.then(|| humans(&mut t));
+        let human = human.then(|| humans(&mut t, setup.has_patient()));
         statics(&mut t, setup);
         t.layout = Some(layout(human.is_some()));
         (
@@ -310,8 +315,9 @@ impl BilateralRecorder {
 
 impl Humans {
     fn sample(&self, t: &mut Trace, s: &BilateralSample) {
-        let (mut truth, mut effort) = (0.0, 0.0);
+        let (mut truth, mut effort, mut capacity) = (0.0, 0.0, Vec::new());
         for h in s.sides.iter().filter_map(|side| side.human.as_ref()) {
+            capacity.extend(h.capacity);
             t.push_points(self.legs, &human_leg(h));
             let b = h.braces;
             t.push_points(self.braces, &[b[0][0], b[0][1], b[1][0], b[1][1]]);
@@ -323,6 +329,9 @@ impl Humans {
         t.push(self.stiffness, s.cmd.stiffness[0]);
         t.push(self.assistance[0], s.cmd.stiffness[1]);
         t.push(self.assistance[1], effort);
+        if let Some(id) = self.capacity {
+            t.push(id, capacity.iter().sum::<f64>() / capacity.len().max(1) as f64);
+        }
     }
 }
 
@@ -374,7 +383,7 @@ fn layout(human: bool) -> Layout {
                 ),
                 Layout::Tabs(vec![
                     ts(
-                        "Assistance a and the human's effort (0-1)",
+                        "Assistance a, the human's effort and the patient's capacity (0-1)",
                         "/plots/assistance",
                     ),
                     ts(

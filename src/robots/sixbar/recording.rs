@@ -49,6 +49,8 @@ pub(super) struct HumanSample {
     /// The true human torque at the crank, N·m.
     pub truth_nm: f64,
     pub effort: f64,
+    /// The leg's mean residual capacity RC, with a `[patient]` (the fatigue model's; 1 without).
+    pub capacity: Option<f64>,
     /// Each brace's two ends (human, robot), m.
     pub braces: [[[f64; 2]; 2]; 2],
 }
@@ -63,6 +65,7 @@ struct HumanTracks {
     torque: [SeriesId; 2],
     stiffness: SeriesId,
     assistance: [SeriesId; 2],
+    capacity: Option<SeriesId>,
 }
 
 /// The series and tracks, declared.
@@ -175,6 +178,9 @@ impl Recorder {
                 t.add_plot_series("assistance", "", "assistance", "a", b),
                 t.add_plot_series("assistance", "", "human", "effort", g),
             ],
+            capacity: setup
+                .has_patient()
+                .then(|| t.add_plot_series("assistance", "", "patient", "capacity RC", r)),
         });
         t.layout = Some(layout(human.is_some()));
         (
@@ -246,6 +252,9 @@ impl Recorder {
             t.push(tr.stiffness, s.cmd.stiffness[0]);
             t.push(tr.assistance[0], s.cmd.stiffness[1]);
             t.push(tr.assistance[1], h.effort);
+            if let (Some(id), Some(c)) = (tr.capacity, h.capacity) {
+                t.push(id, c);
+            }
         }
     }
 }
@@ -350,7 +359,7 @@ fn layout(human: bool) -> Layout {
                 ),
                 Layout::Tabs(vec![
                     ts(
-                        "Assistance a and the human's effort (0-1)",
+                        "Assistance a, the human's effort and the patient's capacity (0-1)",
                         "/plots/assistance",
                     ),
                     ts(

@@ -213,6 +213,7 @@ impl SidePlant<'_> {
             forces: h.forces,
             truth_nm: h.truth_nm,
             effort: h.human.section.effort_at(t_s),
+            capacity: h.body.as_ref().map(|b| b.capacity()),
             braces: h.braces.map(|b| b.points),
         })
     }
