@@ -23,6 +23,9 @@ struct Case {
     /// The scenario a URDF runs through (default `scenarios/cable_leg_passive.toml`).
     #[serde(default)]
     scenario: Option<String>,
+    /// The command the file goes to (default `run`; `cohort` writes into a folder `cohort`).
+    #[serde(default)]
+    command: Option<String>,
 }
 
 #[test]
@@ -51,29 +54,13 @@ fn every_bad_input_gets_its_error() {
     for case in &expected.case {
         let path = dir.join(&case.file);
         let mut cmd = Command::new(env!("CARGO_BIN_EXE_rehabsim"));
-        cmd.current_dir(out.path()).arg("run");
-        if case.file.ends_with(".urdf") {
-            let scenario = case
-                .scenario
-                .as_deref()
-                .unwrap_or("scenarios/cable_leg_passive.toml");
-            cmd.arg(common::repo(scenario))
-                .arg("--set")
-                .arg(format!("model.urdf=\"{}\"", path.display()));
-        } else if case.file.ends_with(".json") {
-            // A six-bar estimator's weights file, read by the scenario that names it.
-            let scenario = case
-                .scenario
-                .as_deref()
-                .unwrap_or("scenarios/sixbar_active.toml");
-            cmd.arg(common::repo(scenario))
-                .arg("--set")
-                .arg(format!("estimator.weights=\"{}\"", path.display()));
+        cmd.current_dir(out.path());
+        if case.command.as_deref() == Some("cohort") {
+            cmd.arg("cohort").arg(&path).args(["--out", "cohort"]);
+            cmd.args(&case.args);
         } else {
-            cmd.arg(&path);
+            run_args(&mut cmd, case, &path);
         }
-        cmd.args(&case.args);
-        cmd.args(["--rrd", "out.rrd", "--json", "out.json", "--csv", "out.csv"]);
         let o = cmd.output().unwrap();
         let stderr = String::from_utf8_lossy(&o.stderr).to_string();
         let errors = stderr.lines().filter(|l| l.starts_with("error:")).count();
@@ -107,4 +94,32 @@ fn every_bad_input_gets_its_error() {
         expected.case.len(),
         failures.join("\n")
     );
+}
+
+/// `run`'s arguments for a case: a URDF through its scenario, a weights file through the
+/// six-bar's, a scenario as it is; then the case's own, and every output asked for.
+fn run_args(cmd: &mut Command, case: &Case, path: &std::path::Path) {
+    cmd.arg("run");
+    if case.file.ends_with(".urdf") {
+        let scenario = case
+            .scenario
+            .as_deref()
+            .unwrap_or("scenarios/cable_leg_passive.toml");
+        cmd.arg(common::repo(scenario))
+            .arg("--set")
+            .arg(format!("model.urdf=\"{}\"", path.display()));
+    } else if case.file.ends_with(".json") {
+        // A six-bar estimator's weights file, read by the scenario that names it.
+        let scenario = case
+            .scenario
+            .as_deref()
+            .unwrap_or("scenarios/sixbar_active.toml");
+        cmd.arg(common::repo(scenario))
+            .arg("--set")
+            .arg(format!("estimator.weights=\"{}\"", path.display()));
+    } else {
+        cmd.arg(path);
+    }
+    cmd.args(&case.args);
+    cmd.args(["--rrd", "out.rrd", "--json", "out.json", "--csv", "out.csv"]);
 }

@@ -201,6 +201,7 @@ fn curve_plot(path: &Path, c: &super::CurveSection, curves: &[report::Curve]) ->
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 14))

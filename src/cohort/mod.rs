@@ -246,13 +246,17 @@ fn normal(rng: &mut ChaCha8Rng) -> f64 {
 /// Checks a cohort against its scenario (`subjects` from the command line when given).
 pub fn check(scenario: &Scenario, c: &CohortSection, subjects: usize) -> Result<()> {
     if subjects == 0 {
-        return Err(scenario.error_at("cohort.subjects", "a cohort needs at least 1 subject"));
+        return Err(scenario.error_at(
+            "cohort.subjects",
+            "cohort.subjects (or --subjects) = 0: a cohort needs at least 1 subject",
+        ));
     }
     if subjects < 2 && !c.condition.is_empty() {
         return Err(scenario.error_at(
             "cohort.subjects",
             format!(
-                "a cohort of {subjects} subject cannot compare its conditions: the rank-sum over subjects needs at least 2"
+                "cohort.subjects (or --subjects) = {subjects}: a cohort of {subjects} subject cannot compare its {} conditions: the rank-sum over subjects needs at least 2",
+                c.condition.len()
             ),
         ));
     }

@@ -15,7 +15,8 @@ pub const CURVE_METRIC: &str = "cohort_curve";
 
 /// Folds a run's trace into its metrics as its curve: `y` averaged in `bins` bins of `x` over
 /// a cycle of `period`, from `skip_cycles` cycles on (absent where the trace lacks a column or a
-/// bin has no sample).
+/// bin has no sample). A phase column that wraps at each cycle (a gait percentage) is unwrapped
+/// first: a fall of more than half a period is a new cycle.
 pub fn fold_curve(c: &CurveSection, o: &mut RunOutput) {
     let col = |name: &str| {
         o.trace
@@ -32,7 +33,7 @@ pub fn fold_curve(c: &CurveSection, o: &mut RunOutput) {
     };
     let mut sum = vec![0.0; c.bins];
     let mut n = vec![0usize; c.bins];
-    for (&xi, &yi) in x.iter().zip(&y) {
+    for (xi, &yi) in unwrapped(&x, c.period).into_iter().zip(&y) {
         if xi < c.skip_cycles * c.period || !yi.is_finite() {
             continue;
         }
@@ -53,6 +54,24 @@ pub fn fold_curve(c: &CurveSection, o: &mut RunOutput) {
             .zip(sum.iter().zip(&n).map(|(s, k)| s / *k as f64))
             .collect(),
     );
+}
+
+/// `x` with a period added at every fall of more than half a period (a wrapped phase made
+/// continuous; a continuous one is unchanged).
+fn unwrapped(x: &[f64], period: f64) -> Vec<f64> {
+    let mut offset = 0.0;
+    let mut last = f64::NAN;
+    x.iter()
+        .map(|&xi| {
+            if xi < last - 0.5 * period {
+                offset += period;
+            }
+            if xi.is_finite() {
+                last = xi;
+            }
+            xi + offset
+        })
+        .collect()
 }
 
 fn bin_name(c: &CurveSection, b: usize) -> String {
@@ -374,4 +393,20 @@ pub fn curves(
             Some((name.to_string(), starts.clone(), means, sds))
         }))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_wrapped_phase_is_unwrapped_and_a_continuous_one_is_left_alone() {
+        let wrapped = [90.0, 99.0, 2.0, 50.0, 98.5, 0.5];
+        assert_eq!(
+            unwrapped(&wrapped, 100.0),
+            [90.0, 99.0, 102.0, 150.0, 198.5, 200.5]
+        );
+        let continuous = [0.0, 60.0, 120.0, 130.0];
+        assert_eq!(unwrapped(&continuous, 100.0), continuous);
+    }
 }
