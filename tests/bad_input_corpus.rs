@@ -100,25 +100,25 @@ fn every_bad_input_gets_its_error() {
 /// six-bar's, a scenario as it is; then the case's own, and every output asked for.
 fn run_args(cmd: &mut Command, case: &Case, path: &std::path::Path) {
     cmd.arg("run");
-    if case.file.ends_with(".urdf") {
-        let scenario = case
-            .scenario
-            .as_deref()
-            .unwrap_or("scenarios/cable_leg_passive.toml");
-        cmd.arg(common::repo(scenario))
-            .arg("--set")
-            .arg(format!("model.urdf=\"{}\"", path.display()));
+    // A URDF runs through a scenario, and a six-bar estimator's weights file through the
+    // scenario that names it.
+    let through = if case.file.ends_with(".urdf") {
+        Some(("scenarios/cable_leg_passive.toml", "model.urdf"))
     } else if case.file.ends_with(".json") {
-        // A six-bar estimator's weights file, read by the scenario that names it.
-        let scenario = case
-            .scenario
-            .as_deref()
-            .unwrap_or("scenarios/sixbar_active.toml");
-        cmd.arg(common::repo(scenario))
-            .arg("--set")
-            .arg(format!("estimator.weights=\"{}\"", path.display()));
+        Some(("scenarios/sixbar_active.toml", "estimator.weights"))
     } else {
-        cmd.arg(path);
+        None
+    };
+    match through {
+        Some((default, key)) => {
+            let scenario = case.scenario.as_deref().unwrap_or(default);
+            cmd.arg(common::repo(scenario))
+                .arg("--set")
+                .arg(format!("{key}=\"{}\"", path.display()));
+        }
+        None => {
+            cmd.arg(path);
+        }
     }
     cmd.args(&case.args);
     cmd.args(["--rrd", "out.rrd", "--json", "out.json", "--csv", "out.csv"]);

@@ -21,11 +21,7 @@ fn cohort(out: &Path, subjects: usize, seed: u64) -> String {
         .arg(out)
         .output()
         .unwrap();
-    assert!(
-        o.status.success(),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8(o.stdout).unwrap()
 }
 
@@ -82,10 +78,7 @@ fn the_same_seed_gives_the_same_cohort_byte_for_byte_with_the_paper_s_figures() 
     // U = 9, p = 2/20 = 0.1, the exact test's floor.
     let csv = String::from_utf8(read(&a, "subjects.csv")).unwrap();
     for key in ["peak_abs_t_rob_nm", "peak_abs_f_sh_n"] {
-        let (p, q) = (
-            column(&csv, "passive", key),
-            column(&csv, "active", key),
-        );
+        let (p, q) = (column(&csv, "passive", key), column(&csv, "active", key));
         assert_eq!((p.len(), q.len()), (3, 3));
         assert!(p.iter().zip(&q).all(|(p, q)| p > q), "{key}: {p:?} {q:?}");
     }

@@ -14,13 +14,7 @@ use rehabsim::scenario::Scenario;
 use std::f64::consts::{PI, TAU};
 use std::sync::OnceLock;
 
-fn run(name: &str, sets: &[&str]) -> RunOutput {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let s = Scenario::load(&common::repo(&format!("scenarios/{name}.toml")), &sets).unwrap();
-    let out = simulate(&s, false).unwrap();
-    assert!(out.incomplete.is_none(), "{name}: {:?}", out.incomplete);
-    out
-}
+use common::run_bundled as run;
 
 /// The bundled bilateral scenarios, as they are: passive, active, transition.
 fn runs() -> &'static [RunOutput; 3] {

@@ -11,18 +11,12 @@ use proptest::prelude::*;
 use rehabsim::human::anthropometry::Sex;
 use rehabsim::human::leg::Leg;
 use rehabsim::physics::{PhysicsSettings, World};
-use rehabsim::robots::{simulate, RunOutput};
+use rehabsim::robots::RunOutput;
 use rehabsim::scenario::Scenario;
 use std::process::Command;
 use std::sync::OnceLock;
 
-fn run(name: &str, sets: &[&str]) -> RunOutput {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let s = Scenario::load(&common::repo(&format!("scenarios/{name}.toml")), &sets).unwrap();
-    let out = simulate(&s, false).unwrap();
-    assert!(out.incomplete.is_none(), "{name}: {:?}", out.incomplete);
-    out
-}
+use common::run_bundled as run;
 
 fn runs() -> &'static [RunOutput; 3] {
     static R: OnceLock<[RunOutput; 3]> = OnceLock::new();

@@ -7,16 +7,10 @@
 
 mod common;
 
-use rehabsim::robots::{simulate, RunOutput};
+use rehabsim::robots::RunOutput;
 use rehabsim::scenario::Scenario;
 
-fn run(name: &str, sets: &[&str]) -> RunOutput {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
-    let s = Scenario::load(&common::repo(&format!("scenarios/{name}.toml")), &sets).unwrap();
-    let out = simulate(&s, false).unwrap();
-    assert!(out.incomplete.is_none(), "{name}: {:?}", out.incomplete);
-    out
-}
+use common::run_bundled as run;
 
 fn get(o: &RunOutput, key: &str) -> f64 {
     o.metrics
@@ -39,7 +33,12 @@ fn a_patient_who_limits_nothing_leaves_the_walker_as_it_was() {
     let active = run("sixbar_bilateral_active", &[]);
     for (k, v) in &active.metrics.0 {
         assert_eq!(
-            healthy.metrics.0.iter().find(|(n, _)| n == k).map(|(_, x)| x),
+            healthy
+                .metrics
+                .0
+                .iter()
+                .find(|(n, _)| n == k)
+                .map(|(_, x)| x),
             Some(v),
             "{k}"
         );
@@ -57,7 +56,10 @@ fn a_hemiparetic_leg_raises_the_assistance_and_loads_its_own_side() {
     assert!(get(&hemi, "peak_reflex_nm") > 2.0);
     // The estimator reads the leg leaning on the robot: the assistance rises, the crank
     // torque with it (measured 0.27 -> 0.57, RMS 0.56 -> 2.0 N·m).
-    let (a0, a1) = (get(&healthy, "assistance_mean"), get(&hemi, "assistance_mean"));
+    let (a0, a1) = (
+        get(&healthy, "assistance_mean"),
+        get(&hemi, "assistance_mean"),
+    );
     assert!(a1 > a0 + 0.2, "assistance {a0} -> {a1}");
     let (t0, t1) = (
         get(&healthy, "t_rob_rms_last_nm"),
@@ -70,9 +72,7 @@ fn a_hemiparetic_leg_raises_the_assistance_and_loads_its_own_side() {
         let right = get(&hemi, &format!("peak_abs_{cell}_right_n"));
         assert!(left > 2.0 * right, "{cell}: left {left}, right {right}");
     }
-    assert!(
-        get(&hemi, "human_torque_rms_left_nm") > 3.0 * get(&hemi, "human_torque_rms_right_nm")
-    );
+    assert!(get(&hemi, "human_torque_rms_left_nm") > 3.0 * get(&hemi, "human_torque_rms_right_nm"));
     // The other side: the same patient in the right leg loads the right braces.
     let right = run("sixbar_hemiparetic", &["patient.side=\"right\""]);
     assert!(get(&right, "peak_abs_f_sh_right_n") > 2.0 * get(&right, "peak_abs_f_sh_left_n"));

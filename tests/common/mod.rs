@@ -48,3 +48,14 @@ pub fn series<'a>(o: &'a rehabsim::robots::RunOutput, csv: &str) -> &'a [f64] {
         .unwrap_or_else(|| panic!("no series {csv}"))
         .values
 }
+
+/// Runs the bundled scenario `scenarios/<name>.toml` with `sets` (`KEY=VALUE`), without a
+/// trace; it must run to its end.
+pub fn run_bundled(name: &str, sets: &[&str]) -> rehabsim::robots::RunOutput {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    let path = repo(&format!("scenarios/{name}.toml"));
+    let s = rehabsim::scenario::Scenario::load(&path, &sets).unwrap();
+    let out = rehabsim::robots::simulate(&s, false).unwrap();
+    assert!(out.incomplete.is_none(), "{name}: {:?}", out.incomplete);
+    out
+}

@@ -177,9 +177,8 @@ fn humans(t: &mut Trace, patient: bool) -> Humans {
             t.add_plot_series("assistance", "", "assistance", "a", style::BLUE),
             t.add_plot_series("assistance", "", "human", "effort", style::GREEN),
         ],
-        capacity: patient.then(|| {
-            t.add_plot_series("assistance", "", "patient", "capacity RC", style::RED)
-        }),
+        capacity: patient
+            .then(|| t.add_plot_series("assistance", "", "patient", "capacity RC", style::RED)),
         legs: t.add_track(
             &entity("human_legs"),
             GeometryKind::Strip { strips: 2 },
@@ -330,7 +329,10 @@ impl Humans {
         t.push(self.assistance[0], s.cmd.stiffness[1]);
         t.push(self.assistance[1], effort);
         if let Some(id) = self.capacity {
-            t.push(id, capacity.iter().sum::<f64>() / capacity.len().max(1) as f64);
+            t.push(
+                id,
+                capacity.iter().sum::<f64>() / capacity.len().max(1) as f64,
+            );
         }
     }
 }

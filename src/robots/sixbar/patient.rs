@@ -137,8 +137,7 @@ impl<'a> Body<'a> {
             rate_radps: qd[j],
             voluntary_nm: self.asked_nm[j],
         });
-        self.model
-            .step(&mut self.state, t_s, self.dt_s, &inputs);
+        self.model.step(&mut self.state, t_s, self.dt_s, &inputs);
         self.stepped = true;
         std::array::from_fn(|j| passive[j] + self.state.out[j].total_nm())
     }
@@ -284,7 +283,10 @@ impl Figures {
             "assistance_rise",
             mean(&a, last).zip(mean(&a, first)).map(|(l, f)| l - f),
         );
-        let (t0, t1) = (mean(&t, first).map(f64::sqrt), mean(&t, last).map(f64::sqrt));
+        let (t0, t1) = (
+            mean(&t, first).map(f64::sqrt),
+            mean(&t, last).map(f64::sqrt),
+        );
         m.maybe("t_rob_rms_first_nm", t0);
         m.maybe("t_rob_rms_last_nm", t1);
         m.maybe(

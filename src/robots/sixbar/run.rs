@@ -265,7 +265,11 @@ impl SixbarPlant<'_> {
             assistance: cmd.stiffness[1],
             torque_nm: self.applied_nm,
             capacity: bodies.iter().map(|b| b.capacity()).sum::<f64>() / n,
-            deficit_nm: bodies.iter().map(|b| b.deficit_nm().powi(2)).sum::<f64>().sqrt(),
+            deficit_nm: bodies
+                .iter()
+                .map(|b| b.deficit_nm().powi(2))
+                .sum::<f64>()
+                .sqrt(),
             reflex_nm: bodies.iter().map(|b| b.reflex_nm()).fold(0.0, f64::max),
         });
     }
