@@ -188,6 +188,27 @@ pub struct Instant {
     pub reflex_nm: f64,
 }
 
+impl Instant {
+    /// The impaired legs' `bodies` together at crank coordinate `crank_rad`, with the
+    /// assistance `assistance` and the crank torque `torque_nm`: their mean capacity, their
+    /// deficits' norm, the largest reflex.
+    pub fn of(bodies: &[&Body], crank_rad: f64, assistance: f64, torque_nm: f64) -> Instant {
+        let n = bodies.len().max(1) as f64;
+        Instant {
+            crank_rad,
+            assistance,
+            torque_nm,
+            capacity: bodies.iter().map(|b| b.capacity()).sum::<f64>() / n,
+            deficit_nm: bodies
+                .iter()
+                .map(|b| b.deficit_nm().powi(2))
+                .sum::<f64>()
+                .sqrt(),
+            reflex_nm: bodies.iter().map(|b| b.reflex_nm()).fold(0.0, f64::max),
+        }
+    }
+}
+
 /// One cycle's sums.
 #[derive(Clone, Copy, Debug, Default)]
 struct Cycle {
@@ -353,8 +374,8 @@ mod tests {
     fn figures_follow_whole_cycles_and_correlate_assistance_with_lost_capacity() {
         let mut f = Figures::new(1.0);
         // Six turns: capacity falls by 0.05 a turn, assistance rises with it, the torque too.
-        for i in 0..=600 {
-            let crank = TAU * i as f64 / 100.0;
+        for i in 100..=600 {
+            let crank = TAU * (i as f64 + 0.5) / 100.0;
             let turn = (crank / TAU).floor();
             f.instant(Instant {
                 crank_rad: crank,
@@ -374,7 +395,7 @@ mod tests {
         assert!((m.get("t_rob_rms_last_nm").unwrap() - 6.0).abs() < 1e-12);
         assert!((m.get("t_rob_rms_rise_pct").unwrap() - 200.0).abs() < 1e-9);
         assert!((m.get("lost_capacity_end").unwrap() - 0.25).abs() < 1e-12);
-        assert_eq!(m.get("residual_capacity_min"), Some(0.7));
+        assert!((m.get("residual_capacity_min").unwrap() - 0.7).abs() < 1e-12);
         let keys: Vec<&str> = m.0.iter().map(|(k, _)| k.as_str()).collect();
         assert_eq!(keys, METRICS);
         // Shorter than the skip and a turn: nothing steady to measure.

@@ -251,27 +251,18 @@ struct SixbarPlant<'a> {
 impl SixbarPlant<'_> {
     /// The patient's figures at a control instant: the impaired legs' together.
     fn patient_instant(&mut self, crank_rad: f64, cmd: &Command) {
-        let Some(f) = &mut self.patient else {
-            return;
-        };
-        let bodies: Vec<&Body> = self
-            .sides
-            .iter()
-            .filter_map(|s| s.human.as_ref()?.body.as_ref())
-            .collect();
-        let n = bodies.len().max(1) as f64;
-        f.instant(PatientInstant {
-            crank_rad,
-            assistance: cmd.stiffness[1],
-            torque_nm: self.applied_nm,
-            capacity: bodies.iter().map(|b| b.capacity()).sum::<f64>() / n,
-            deficit_nm: bodies
-                .iter()
-                .map(|b| b.deficit_nm().powi(2))
-                .sum::<f64>()
-                .sqrt(),
-            reflex_nm: bodies.iter().map(|b| b.reflex_nm()).fold(0.0, f64::max),
-        });
+        if let Some(f) = &mut self.patient {
+            let bodies = self.sides.iter();
+            let bodies: Vec<&Body> = bodies
+                .filter_map(|s| s.human.as_ref()?.body.as_ref())
+                .collect();
+            f.instant(PatientInstant::of(
+                &bodies,
+                crank_rad,
+                cmd.stiffness[1],
+                self.applied_nm,
+            ));
+        }
     }
 
     /// The true human torque at the crank, both legs' (N·m).
