@@ -161,4 +161,39 @@ mod tests {
             assert!((p.active + p.fatigued + p.resting - 1.0).abs() < 1e-12);
         }
     }
+
+    /// The capacity along the way, not only where it ends: holding TL from rest, the fatigued
+    /// share follows the ODE's solution M_F = (F TL / R)(1 − e^{−R t}) (once M_A is at TL) and,
+    /// at rest afterwards, M_F(t₁) e^{−R (t − t₁)} (once M_A has decayed), so RC = 1 − M_F.
+    #[test]
+    fn the_capacity_follows_the_odes_solution_under_a_held_load_and_at_rest() {
+        for joint in [LimbJoint::Elbow, LimbJoint::Knee, LimbJoint::Shoulder] {
+            let f = Fatigue::of(joint).unwrap();
+            let (tl, dt) = (0.4, 1e-3);
+            let hold = f.endurance_time_s(tl).min(600.0);
+            let (mut p, mut worst) = (Pool::default(), 0.0f64);
+            let steps = (hold / dt) as usize;
+            for k in 1..=steps {
+                f.step(&mut p, tl, dt);
+                let t = k as f64 * dt;
+                let m_f = f.f_per_s * tl / f.r_per_s * (1.0 - (-f.r_per_s * t).exp());
+                if t > 1.0 {
+                    worst = worst.max((p.capacity() - (1.0 - m_f)).abs());
+                }
+            }
+            assert!(worst < 2e-3, "{joint:?} holding {tl}: RC off its ODE solution by {worst}");
+            let m_f1 = p.fatigued;
+            assert!(m_f1 > 0.05, "{joint:?}: the hold tired nothing ({m_f1})");
+            let mut worst = 0.0f64;
+            for k in 1..=120_000 {
+                f.step(&mut p, 0.0, dt);
+                let t = k as f64 * dt;
+                if t > 1.0 {
+                    let rc = 1.0 - m_f1 * (-f.r_per_s * t).exp();
+                    worst = worst.max((p.capacity() - rc).abs());
+                }
+            }
+            assert!(worst < 2e-3, "{joint:?} at rest: RC off its ODE solution by {worst}");
+        }
+    }
 }
