@@ -214,6 +214,35 @@ fn the_knee_limit_holds() {
 }
 
 #[test]
+fn a_limit_switched_off_far_from_its_bound_still_stops_a_fast_joint() {
+    // The world switches a limit row on only near its bound (World::gate_limits). Thrown from
+    // 60 deg of flexion at Table A-2's hip extension limit (+20 deg) by 150 N m, the hip
+    // arrives at several rad/s and must still stop there.
+    let (model, _) = leg(&common::leg_urdf());
+    let mut world = World::new(&model, &PhysicsSettings::default()).unwrap();
+    let hip = model.joint_index("hip").unwrap();
+    world
+        .set_state(&[-60f64.to_radians(), 0.0], &[0.0, 0.0])
+        .unwrap();
+    let (mut q, mut qd) = ([0.0; 2], [0.0; 2]);
+    let (mut highest, mut fastest) = (f64::MIN, 0.0f64);
+    for _ in 0..1000 {
+        world.apply_joint_effort(hip, 150.0);
+        world.step();
+        world.joint_positions(&mut q);
+        world.joint_velocities(&mut qd);
+        highest = highest.max(q[hip]);
+        fastest = fastest.max(qd[hip]);
+    }
+    assert!(fastest > 3.0, "the hip should arrive fast: {fastest} rad/s");
+    assert!(
+        highest < 21f64.to_radians() && highest > 19f64.to_radians(),
+        "hip went to {} deg",
+        highest.to_degrees()
+    );
+}
+
+#[test]
 fn a_joint_effort_is_a_generalised_force() {
     // A hip torque tau on the hanging leg gives theta_1'' = tau / M11(0) at rest.
     let (model, leg) = leg(&common::leg_urdf_free());

@@ -75,6 +75,10 @@ struct JointSlot {
     parent: usize,
     /// The joint frame in the parent body's frame.
     parent_from_joint: Pose2,
+    /// The limits in rapier's coordinate (lower, upper), if the joint has any.
+    limits: Option<[f64; 2]>,
+    /// Its rate (rapier's coordinate) before the last step, for the reach of the next.
+    last_rate: f64,
 }
 
 /// A multibody world in motion: bodies, joints and the loads applied this step.
@@ -113,6 +117,11 @@ fn pipeline(settings: &PhysicsSettings) -> Result<PhysicsWorld> {
     physics.gravity = v(settings.gravity_mps2);
     physics.integration_parameters.dt = settings.dt_s;
     physics.integration_parameters.num_solver_iterations = settings.solver_iterations;
+    // No body has a collider: continuous collision detection has nothing to do, and 0 is
+    // rapier's switch that skips it altogether. The pipeline's timers (two clock reads per
+    // stage and step) are for profiling tools this crate does not use.
+    physics.integration_parameters.max_ccd_substeps = 0;
+    physics.physics_pipeline.counters.disable();
     Ok(physics)
 }
 
@@ -180,14 +189,12 @@ fn insert_joint(
         .local_frame1(frame1)
         .local_frame2(frame2)
         .build();
-    if let Some([lo, hi]) = joint.limits {
+    let limits = joint.limits.map(|[lo, hi]| {
         let (a, b) = (sign * lo, sign * hi);
-        let joint_axis = if axis == 2 {
-            JointAxis::AngX
-        } else {
-            JointAxis::LinX
-        };
-        data.set_limits(joint_axis, [a.min(b), a.max(b)]);
+        [a.min(b), a.max(b)]
+    });
+    if let Some(limits) = limits {
+        data.set_limits(joint_axis(axis), limits);
     }
     // A subtree hanging from a fixed root is a multibody of its own, rooted at a fixed
     // copy of the root: rapier would otherwise make every branch of the root one
@@ -221,8 +228,24 @@ fn insert_joint(
         child: joint.child,
         parent: joint.parent,
         parent_from_joint: joint.parent_from_joint,
+        limits,
+        last_rate: 0.0,
     })
 }
+
+/// rapier's axis of a free DOF (0 = x, 2 = the angle).
+fn joint_axis(axis: usize) -> JointAxis {
+    if axis == 2 {
+        JointAxis::AngX
+    } else {
+        JointAxis::LinX
+    }
+}
+
+/// An acceleration no joint reaches, rad/s² or m/s², for [`World::gate_limits`]: a joint this
+/// far from a bound, beyond twice what its rate and its last change of rate carry it in a step,
+/// cannot reach the bound within the step.
+const LIMIT_REACH_ACCELERATION: f64 = 1e4;
 
 impl World {
     /// Builds the rapier world for `model`, at its zero configuration.
@@ -307,11 +330,7 @@ impl World {
                     // to zero speed whose impulse is bounded by the friction, so that the joint
                     // sticks below it and slides against exactly it above; an explicit friction
                     // torque would need a smoothing far wider than the step allows.
-                    let axis = if slot.axis == 2 {
-                        JointAxis::AngX
-                    } else {
-                        JointAxis::LinX
-                    };
+                    let axis = joint_axis(slot.axis);
                     link.joint.data.set_motor_velocity(axis, 0.0, 1e9);
                     link.joint.data.set_motor_max_force(axis, joint.friction);
                 }
@@ -557,8 +576,45 @@ impl World {
             .sum()
     }
 
+    /// Switches each joint limit on only while the joint may reach its bound within the coming
+    /// step. rapier builds, solves (an LU solve of the mass matrix) and iterates a limit row at
+    /// every substep, also inside the range, where its impulse bounds are [0, 0] and it adds
+    /// nothing: without the row the step's result is the same to the bit. The reach is
+    /// 2·dt·(|rate| + |last change of rate|) + dt²·[`LIMIT_REACH_ACCELERATION`].
+    fn gate_limits(&mut self) {
+        let dt = self.physics.integration_parameters.dt;
+        for slot in self.joints.iter_mut() {
+            let Some([lo, hi]) = slot.limits else {
+                continue;
+            };
+            let Some((mb, link_id)) = self.physics.multibody_joints.get_mut(slot.handle) else {
+                continue;
+            };
+            let Some(dof) = mb.link(link_id).map(|l| l.assembly_id()) else {
+                continue;
+            };
+            let rate = mb.generalized_velocity()[dof];
+            let reach = 2.0 * dt * (rate.abs() + (rate - slot.last_rate).abs())
+                + dt * dt * LIMIT_REACH_ACCELERATION;
+            slot.last_rate = rate;
+            let Some(link) = mb.link_mut(link_id) else {
+                continue;
+            };
+            let q = link.joint.coords()[slot.axis];
+            let mask: JointAxesMask = joint_axis(slot.axis).into();
+            if q - lo > reach && hi - q > reach {
+                link.joint.data.limit_axes.remove(mask);
+            } else {
+                link.joint.data.limit_axes.insert(mask);
+            }
+        }
+    }
+
     /// Advances one physics step with the loads applied since the last step, then clears them.
+    // Not inlined: `benches/step_instructions.sh` counts the instructions under this symbol.
+    #[inline(never)]
     pub fn step(&mut self) {
+        self.gate_limits();
         self.physics.step();
         self.clear_loads();
         self.steps += 1;
