@@ -43,6 +43,8 @@ pub struct PhysicsSection {
     pub solver_iterations: usize,
     /// Gravity along URDF −z, m/s² (default 9.81).
     pub gravity_mps2: f64,
+    /// Gauss–Seidel sweeps over the constraints per solver iteration (default 1).
+    pub pgs_iterations: usize,
     /// A revolute joint faster than this is a diverged run: it stops with an error, rad/s
     /// (default 100).
     pub max_joint_speed_radps: f64,
@@ -56,6 +58,7 @@ impl Default for PhysicsSection {
             dt_s: 1e-3,
             solver_iterations: 4,
             gravity_mps2: 9.81,
+            pgs_iterations: 1,
             max_joint_speed_radps: 100.0,
             max_joint_speed_mps: 10.0,
         }
@@ -69,6 +72,7 @@ impl PhysicsSection {
             dt_s: self.dt_s,
             solver_iterations: self.solver_iterations,
             gravity_mps2: [0.0, -self.gravity_mps2],
+            pgs_iterations: self.pgs_iterations,
         }
     }
 }
@@ -255,6 +259,12 @@ impl Scenario {
             return Err(self.error_at(
                 "physics.solver_iterations",
                 "physics.solver_iterations must be at least 1",
+            ));
+        }
+        if physics.pgs_iterations == 0 {
+            return Err(self.error_at(
+                "physics.pgs_iterations",
+                "physics.pgs_iterations must be at least 1",
             ));
         }
         if !physics.gravity_mps2.is_finite() {

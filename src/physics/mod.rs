@@ -47,6 +47,11 @@ pub struct PhysicsSettings {
     pub solver_iterations: usize,
     /// Gravity in the plane, m/s². Default `[0, -9.81]` (URDF −z).
     pub gravity_mps2: [f64; 2],
+    /// rapier's `num_internal_pgs_iterations`: Gauss–Seidel sweeps over the constraints (the
+    /// loop closures, limits, friction) in each substep. Default 1, rapier's own. A sweep
+    /// costs far less than a substep (no mass matrix, no kinematics): a linkage's loop gaps
+    /// close with sweeps at a fraction of the substeps' cost.
+    pub pgs_iterations: usize,
 }
 
 impl Default for PhysicsSettings {
@@ -55,6 +60,7 @@ impl Default for PhysicsSettings {
             dt_s: 1e-3,
             solver_iterations: 4,
             gravity_mps2: [0.0, -9.81],
+            pgs_iterations: 1,
         }
     }
 }
@@ -108,15 +114,16 @@ fn pipeline(settings: &PhysicsSettings) -> Result<PhysicsWorld> {
             settings.dt_s
         )));
     }
-    if settings.solver_iterations == 0 {
+    if settings.solver_iterations == 0 || settings.pgs_iterations == 0 {
         return Err(Error::Simulation(
-            "solver_iterations must be at least 1".into(),
+            "solver_iterations and pgs_iterations must be at least 1".into(),
         ));
     }
     let mut physics = PhysicsWorld::new();
     physics.gravity = v(settings.gravity_mps2);
     physics.integration_parameters.dt = settings.dt_s;
     physics.integration_parameters.num_solver_iterations = settings.solver_iterations;
+    physics.integration_parameters.num_internal_pgs_iterations = settings.pgs_iterations;
     // No body has a collider: continuous collision detection has nothing to do, and 0 is
     // rapier's switch that skips it altogether. The pipeline's timers (two clock reads per
     // stage and step) are for profiling tools this crate does not use.

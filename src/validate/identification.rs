@@ -34,6 +34,7 @@ fn response(
         dt_s: IDENT_DT,
         solver_iterations: 4,
         gravity_mps2: gravity,
+        ..PhysicsSettings::default()
     };
     let mut w = World::new(model, &settings)?;
     w.set_state(q, qd)?;
