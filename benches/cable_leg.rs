@@ -24,6 +24,11 @@
 //! first, the least of 15 interleaved runs of the two and of the patient model alone stepped
 //! through the run's steps, and the share that takes of the run with it.
 //!
+//! And `physics_step/<scenario>`: one physics step of the cable leg's passive run and of the
+//! six-bar with a leg, in time per step (criterion's figure is for 1000 steps of the running
+//! scenario's world, with its loads as the run left them); `benches/step_instructions.sh` gives
+//! the same step in instructions, which do not move with the machine's load.
+//!
 //! `benches/scenarios.sh` adds what a user sees from the command line: each bundled scenario's
 //! process wall time, real-time factor, `.rrd` size and peak memory.
 
@@ -242,5 +247,33 @@ fn patient_model(c: &mut Criterion) {
     }
 }
 
-criterion_group!(all, benches, patient_model);
+/// A run's physics step with everything the run does around it (sensors, controller, loads,
+/// no recording): 1000 steps of the cable leg's passive run (1 s) and of the six-bar with a
+/// leg (2 s at 2 ms); criterion's throughput line is physics steps per second.
+fn physics_step(c: &mut Criterion) {
+    let mut group = c.benchmark_group("physics_step");
+    group.throughput(criterion::Throughput::Elements(1000));
+    for (name, overrides) in [
+        (
+            "cable_leg_passive",
+            ["scenario.duration_s=1", "metrics.steady_state_from_s=0.5"],
+        ),
+        (
+            "sixbar_passive",
+            ["scenario.duration_s=2", "metrics.skip_cycles=0"],
+        ),
+    ] {
+        let prepared =
+            rehabsim::robots::prepare(&scenario(name, &overrides)).expect("prepares");
+        group.bench_function(format!("{name}_1000_steps"), |b| {
+            b.iter(|| {
+                rehabsim::robots::forget_kept();
+                prepared.simulate(false).expect("runs")
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(all, physics_step, benches, patient_model);
 criterion_main!(all);
