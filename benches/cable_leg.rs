@@ -263,8 +263,7 @@ fn physics_step(c: &mut Criterion) {
             ["scenario.duration_s=2", "metrics.skip_cycles=0"],
         ),
     ] {
-        let prepared =
-            rehabsim::robots::prepare(&scenario(name, &overrides)).expect("prepares");
+        let prepared = rehabsim::robots::prepare(&scenario(name, &overrides)).expect("prepares");
         group.bench_function(format!("{name}_1000_steps"), |b| {
             b.iter(|| {
                 rehabsim::robots::forget_kept();
