@@ -35,6 +35,7 @@ pub mod physics;
 pub mod plot;
 pub mod record;
 pub mod robots;
+pub mod safety;
 pub mod scenario;
 pub mod stats;
 pub mod study;

@@ -84,6 +84,18 @@ pub enum Flow {
     Stop(String),
 }
 
+/// What the control task does at an instant (a timing fault, `crate::safety`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Timing {
+    /// It runs and its command acts at once.
+    OnTime,
+    /// It misses the period: the controller does not run, the command in force stays.
+    Missed,
+    /// It runs late: its command acts from the next control instant, the one in force stays
+    /// until then.
+    Late,
+}
+
 /// The robot's side of the physics (see the module docs).
 pub trait Plant {
     /// What its sensors deliver to the controller.
@@ -119,6 +131,12 @@ pub trait Plant {
 
     /// After every physics step: the engine's new state, at `t_s` (the end of step `step`).
     fn stepped(&mut self, world: &World, state: &JointState, step: u64, t_s: f64);
+
+    /// At a control instant, before the sensors are read: whether the control task runs on
+    /// time (a plant with timing faults says otherwise). The default: always on time.
+    fn timing(&mut self, _state: &JointState, _at: ControlInstant) -> Timing {
+        Timing::OnTime
+    }
 }
 
 /// The timing and bounds of a run.
@@ -294,6 +312,7 @@ where
     let dt = schedule.dt_s;
     let spc = schedule.steps_per_control.max(1);
     let mut held: Option<C::Command> = None;
+    let mut pending: Option<C::Command> = None;
     let mut sent = 0usize;
     let mut incomplete = None;
     let mut steps_run = 0u64;
@@ -315,10 +334,24 @@ where
                 t_s: t,
                 sample: k.is_multiple_of(schedule.control_steps_per_sample.max(1)),
             };
+            let timing = plant.timing(&state, at);
+            if let Some(late) = pending.take() {
+                held = Some(late);
+            }
             let sensors = plant.sense(world, &state, at);
-            let command = controller.update(&sensors);
-            let flow = plant.commanded(world, &state, at, &sensors, &command, trace.as_mut())?;
-            held = Some(command);
+            let flow = match timing {
+                Timing::Missed => Flow::Continue,
+                Timing::OnTime | Timing::Late => {
+                    let command = controller.update(&sensors);
+                    let flow =
+                        plant.commanded(world, &state, at, &sensors, &command, trace.as_mut())?;
+                    match (timing, held.is_some()) {
+                        (Timing::Late, true) => pending = Some(command),
+                        _ => held = Some(command),
+                    }
+                    flow
+                }
+            };
             if let (Some(t), Some(sink)) = (trace.as_ref(), sink.as_deref_mut()) {
                 if t.len() - sent >= SINK_BLOCK {
                     sink.samples(t, sent..t.len())?;

@@ -19,6 +19,8 @@ pub mod stream {
     pub const MODEL_ESTIMATE: u64 = 3;
     /// The body's true parameters, drawn within their tolerance of the published ones.
     pub const BODY: u64 = 4;
+    /// Faults' draws (a load cell's noise burst, `crate::safety`).
+    pub const FAULTS: u64 = 5;
 }
 
 /// The generator of stream `stream` of seed `seed`.

@@ -169,6 +169,12 @@ pub trait Prepared: Send + Sync {
         self.run(keep_trace, None)
     }
 
+    /// The scenario's faults and supervisor, checked (`None` when it has neither, or when
+    /// the robot has no hooks for them: then [`prepare`] refuses a scenario that asks).
+    fn safety(&self) -> Option<&crate::safety::Plan> {
+        None
+    }
+
     /// Whether [`Prepared::table`] makes a table of a run (`rehabsim run --table`).
     fn has_table(&self) -> bool {
         false
@@ -259,6 +265,7 @@ pub fn robot(scenario: &Scenario) -> Result<&'static dyn Robot> {
 pub fn prepare(scenario: &Scenario) -> Result<Box<dyn Prepared>> {
     let prepared = robot(scenario)?.prepare(scenario)?;
     check_reference(scenario, prepared.as_ref())?;
+    crate::safety::check_healthy(scenario, prepared.as_ref())?;
     Ok(prepared)
 }
 

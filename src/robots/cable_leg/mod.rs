@@ -36,6 +36,7 @@ pub mod recording;
 pub mod reference;
 pub use crate::human::resistive;
 pub mod run;
+pub mod safety;
 pub mod setup;
 pub mod validate;
 
@@ -67,12 +68,18 @@ impl Prepared for Setup {
     }
 
     fn metric_names(&self) -> Vec<String> {
-        metrics::Accumulator::new(self)
+        let mut names: Vec<String> = metrics::Accumulator::new(self)
             .finish(self)
             .rows()
             .into_iter()
             .map(|(k, _)| k)
-            .collect()
+            .collect();
+        names.extend(crate::safety::metric_names(self.safety.as_ref()));
+        names
+    }
+
+    fn safety(&self) -> Option<&crate::safety::Plan> {
+        self.safety.as_ref()
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -93,6 +93,8 @@ struct LegPlant<'a, 'f> {
     previous_case: Option<Case>,
     feed: Option<&'f mut dyn FnMut([f64; 2])>,
     log: Option<RecordedInputs>,
+    /// Faults and the supervisor (`[[fault]]`, `[supervisor]`), if the scenario has either.
+    safety: Option<super::safety::LegSafety>,
 }
 
 impl LegPlant<'_, '_> {
@@ -150,7 +152,7 @@ impl Plant for LegPlant<'_, '_> {
         let (q, qd) = self.q_of(state);
         let s = &self.setup.file.sensors;
         let n = &mut self.noise;
-        Sensors {
+        let sensors = Sensors {
             t_s: at.t_s,
             q: [
                 n.add(q[0], s.angle_noise_rad),
@@ -161,7 +163,19 @@ impl Plant for LegPlant<'_, '_> {
                 n.add(qd[1], s.rate_noise_radps),
             ],
             torque_meter_prev: self.meter,
+        };
+        match self.safety.as_mut() {
+            Some(leg) => super::safety::sensed(&mut leg.safety, sensors),
+            None => sensors,
         }
+    }
+
+    fn timing(&mut self, state: &JointState, at: ControlInstant) -> cosim::Timing {
+        let (q, _) = self.q_of(state);
+        let Some(leg) = self.safety.as_mut() else {
+            return cosim::Timing::OnTime;
+        };
+        super::safety::control_instant(&mut leg.safety, &self.path, at.t_s, q)
     }
 
     fn commanded(
@@ -169,11 +183,14 @@ impl Plant for LegPlant<'_, '_> {
         world: &World,
         state: &JointState,
         at: ControlInstant,
-        _sensors: &Sensors,
+        sensors: &Sensors,
         cmd: &Command,
         trace: Option<&mut Trace>,
     ) -> Result<Flow> {
         let (q, qd) = self.q_of(state);
+        if let Some(leg) = self.safety.as_mut() {
+            super::safety::supervise(&mut leg.safety, &self.path, sensors, cmd, &self.setup.truth);
+        }
         let period = self.setup.schedule.dt_s * self.setup.schedule.steps_per_control as f64;
         if let Patient::Assistive(p) = &mut self.patient {
             self.tau_p = match p.torque(at.k as usize, period) {
@@ -203,6 +220,11 @@ impl Plant for LegPlant<'_, '_> {
         self.previous_case = Some(cmd.allocation.case);
         if let (Some(rec), Some(trace)) = (self.rec.as_ref(), trace) {
             let (t, step) = (at.t_s, at.step as i64);
+            if let Some(leg) = self.safety.as_mut() {
+                for (te, text) in leg.safety.take_events() {
+                    trace.event(te, (te / self.setup.schedule.dt_s).round() as i64, text);
+                }
+            }
             if first_singular {
                 trace.event(
                     t,
@@ -271,12 +293,24 @@ impl Plant for LegPlant<'_, '_> {
             self.acc
                 .resisted(t_s, cables, cmd.requested, delivered, qd, world.dt_s());
         }
-        for (i, (c, &f)) in self.setup.cables.iter().zip(&cmd.forces_n).enumerate() {
+        let forces = match self.safety.as_mut() {
+            Some(leg) => {
+                let s = self.setup;
+                super::safety::tensions(leg, world, &s.cables, &s.limits, cmd.forces_n, t_s)
+            }
+            None => cmd.forces_n,
+        };
+        for (i, (c, &f)) in self.setup.cables.iter().zip(&forces).enumerate() {
             self.applied[i] = world.apply_cable_tension(c.attachment, c.anchor, f);
         }
         let first = step.is_multiple_of(self.setup.schedule.steps_per_control);
         self.acc.applied(&self.applied, first);
-        let (tau_p, body) = (self.patient_torque(), self.involuntary);
+        let (tau_p, mut body) = (self.patient_torque(), self.involuntary);
+        if let Some(leg) = self.safety.as_ref() {
+            for (j, b) in body.iter_mut().enumerate() {
+                *b += leg.safety.faults.patient_torque(j, t_s);
+            }
+        }
         world.apply_joint_effort(self.hip, tau_m[0] + tau_p[0] + body[0]);
         world.apply_joint_effort(self.knee, tau_m[1] + tau_p[1] + body[1]);
     }
@@ -293,6 +327,10 @@ impl Plant for LegPlant<'_, '_> {
             self.meter = Some([self.noise.add(net.x, sd), self.noise.add(net.y, sd)]);
         }
         self.acc.physics_step(t_s, q, qd, &self.path);
+        if let Some(leg) = self.safety.as_mut() {
+            let b = self.setup.truth.cable_jacobian(&q) * Vector4::from(self.applied);
+            leg.safety.measure(&q, &self.applied, &[b.x, b.y]);
+        }
     }
 }
 
@@ -488,6 +526,10 @@ impl Setup {
                 forces_n: Vec::new(),
                 patient_nm: Vec::new(),
             }),
+            safety: self
+                .safety
+                .as_ref()
+                .map(|p| super::safety::LegSafety::new(p.start(seed))),
         };
         let outcome = cosim::run(
             &self.model,
@@ -502,12 +544,17 @@ impl Setup {
             forces_n: Vec::new(),
             patient_nm: Vec::new(),
         });
+        let per_cycle = plant.acc.per_cycle(self);
+        let mut metrics = plant.acc.finish(self);
+        if let Some(leg) = plant.safety.as_ref() {
+            leg.safety.finish(&mut metrics);
+        }
         Ok(SimOut {
             incomplete: outcome.incomplete,
             sim_time_s: outcome.sim_time_s,
             physics_steps: world.steps(),
-            per_cycle: plant.acc.per_cycle(self),
-            metrics: plant.acc.finish(self),
+            per_cycle,
+            metrics,
             trace: outcome.trace,
             inputs,
         })

@@ -55,6 +55,8 @@ pub struct Setup {
     pub patient: Option<PatientModel>,
     /// Frame of the shank's distal end, for drawing, if the URDF has one.
     pub ankle_frame: Option<usize>,
+    /// The scenario's faults and supervisor (`[[fault]]`, `[supervisor]`), if it has either.
+    pub safety: Option<crate::safety::Plan>,
 }
 
 const TOL: f64 = 1e-9;
@@ -111,7 +113,9 @@ impl Setup {
                 .scaled(r.scale)
                 .perturbed(|| tol * (2.0 * rng.random::<f64>() - 1.0))
         });
+        let safety = super::safety::plan(scenario, &file, &trajectory(&file))?;
         Ok(Self {
+            safety,
             file,
             model,
             truth,
@@ -149,14 +153,7 @@ impl Setup {
 
     /// The desired path.
     pub fn trajectory(&self) -> Trajectory {
-        let t = &self.file.trajectory;
-        Trajectory {
-            amplitude_rad: [
-                t.hip_amplitude_deg.to_radians(),
-                t.knee_amplitude_deg.to_radians(),
-            ],
-            omega_radps: 2.0 * std::f64::consts::PI / t.period_s,
-        }
+        trajectory(&self.file)
     }
 
     /// The controller's model estimate: the truth with the scenario's parameter error.
@@ -587,4 +584,16 @@ pub fn analytic_model(
         params,
         cables: geometry,
     })
+}
+
+/// The desired path (35) of a file.
+fn trajectory(file: &CableLegFile) -> Trajectory {
+    let t = &file.trajectory;
+    Trajectory {
+        amplitude_rad: [
+            t.hip_amplitude_deg.to_radians(),
+            t.knee_amplitude_deg.to_radians(),
+        ],
+        omega_radps: 2.0 * std::f64::consts::PI / t.period_s,
+    }
 }

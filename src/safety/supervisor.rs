@@ -1,0 +1,282 @@
+//! The safety supervisor: between the controller and the plant, it watches what the device's
+//! own sensors say (never the engine's truth) and trips on the first limit broken; the robot's
+//! plant then brings the device to its safe state by the configured response.
+//!
+//! Checks, each named by its scenario key (the message of a trip and of a healthy run that
+//! trips names it):
+//! - `supervisor.range_deg`: software end stops, an encoder beyond the range by more than
+//!   `end_stop_margin_deg`;
+//! - `supervisor.max_speed_degps`: a joint's measured rate;
+//! - `supervisor.max_force_n`: a load cell's reading (the interaction force);
+//! - `supervisor.max_torque_nm`: the commanded actuator torque (or tension) at a joint;
+//! - `supervisor.following_error_deg`: an encoder against the reference (what the drive asks
+//!   of the joint: a stuck or drifting encoder, a lost actuator, a snapped cable all show here);
+//! - `supervisor.stale_s`: a reading unchanged, to the bit, for that long while the reference
+//!   moves (a stuck encoder, a dropped-out or saturated load cell);
+//! - `supervisor.watchdog_periods`: the command held longer than that many control periods.
+
+use super::config::Response;
+
+/// The supervisor's limits, checked (SI units, radians).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Limits {
+    /// It acts on a trip (off: it only reports what it would have caught).
+    pub enabled: bool,
+    /// Each patient joint's range, rad.
+    pub range_rad: Vec<[f64; 2]>,
+    /// Software end stops beyond the range, rad.
+    pub end_stop_rad: f64,
+    /// Joint speed limit, rad/s.
+    pub max_speed_radps: f64,
+    /// Interaction-force limit, N.
+    pub max_force_n: f64,
+    /// Actuator torque limit at the joints, N·m (or N for a tension).
+    pub max_torque_nm: f64,
+    /// Following-error limit, rad.
+    pub following_rad: f64,
+    /// Staleness, s.
+    pub stale_s: f64,
+    /// Watchdog, control periods.
+    pub watchdog_periods: u32,
+    /// Time to the safe state, s.
+    pub safe_within_s: f64,
+    /// The response.
+    pub response: Response,
+    /// A controlled stop's ramp, s.
+    pub ramp_s: f64,
+}
+
+/// What the supervisor reads at a control instant: the device's measurements and its command.
+#[derive(Clone, Copy, Debug)]
+pub struct Observation<'a> {
+    /// Time, s.
+    pub t_s: f64,
+    /// The encoders' angles of the patient joints, rad (as the sensors deliver them).
+    pub angles_rad: &'a [f64],
+    /// Their rates, rad/s.
+    pub rates_radps: &'a [f64],
+    /// The reference the device drives each joint to, rad (`None`: no following check).
+    pub reference_rad: Option<&'a [f64]>,
+    /// The interaction forces the device measures or commands, N.
+    pub forces_n: &'a [f64],
+    /// The commanded actuator torques (or tensions), N·m or N.
+    pub torques_nm: &'a [f64],
+    /// The measurements watched for staleness besides the encoders (load cells, torque
+    /// meters; not a commanded value, which may rightly stay put).
+    pub others: &'a [f64],
+}
+
+/// The trip: when, by which check, why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trip {
+    /// Time, s.
+    pub t_s: f64,
+    /// The check's scenario key.
+    pub key: &'static str,
+    /// What it saw.
+    pub why: String,
+}
+
+/// What the plant applies at a physics step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Output {
+    /// The command as it is.
+    Normal,
+    /// A controlled stop under way: the command's part above the hold, scaled by this (1 → 0).
+    Ramp(f64),
+    /// The safe state: the response in force.
+    Safe(Response),
+}
+
+#[derive(Clone, Debug)]
+struct Channel {
+    value: f64,
+    since_s: f64,
+    reference_at_since: Option<f64>,
+}
+
+/// The supervisor of one run.
+#[derive(Clone, Debug)]
+pub struct Supervisor {
+    limits: Limits,
+    trip: Option<Trip>,
+    safe_s: Option<f64>,
+    channels: Vec<Channel>,
+    held: u32,
+}
+
+impl Supervisor {
+    /// A supervisor with `limits`.
+    pub fn new(limits: Limits) -> Supervisor {
+        Supervisor {
+            limits,
+            trip: None,
+            safe_s: None,
+            channels: Vec::new(),
+            held: 0,
+        }
+    }
+
+    /// Its limits.
+    pub fn limits(&self) -> &Limits {
+        &self.limits
+    }
+
+    /// The trip, once there is one.
+    pub fn trip(&self) -> Option<&Trip> {
+        self.trip.as_ref()
+    }
+
+    /// When the safe state was in force, s.
+    pub fn safe_s(&self) -> Option<f64> {
+        self.safe_s
+    }
+
+    fn trip_on(&mut self, t_s: f64, key: &'static str, why: String) -> Option<&Trip> {
+        if self.trip.is_none() {
+            self.trip = Some(Trip { t_s, key, why });
+            return self.trip.as_ref();
+        }
+        None
+    }
+
+    /// The watchdog at a control instant: `fresh` whether a new command came this period.
+    /// Returns the trip when it trips now.
+    pub fn watchdog(&mut self, t_s: f64, fresh: bool) -> Option<&Trip> {
+        self.held = if fresh { 0 } else { self.held + 1 };
+        if self.held > self.limits.watchdog_periods {
+            let n = self.held;
+            return self.trip_on(
+                t_s,
+                "supervisor.watchdog_periods",
+                format!("the command was held {n} control periods"),
+            );
+        }
+        None
+    }
+
+    /// The checks at a control instant. Returns the trip when it trips now.
+    pub fn check(&mut self, o: &Observation) -> Option<&Trip> {
+        if self.trip.is_some() {
+            return None;
+        }
+        let l = &self.limits;
+        let deg = f64::to_degrees;
+        for (j, (&q, r)) in o.angles_rad.iter().zip(&l.range_rad).enumerate() {
+            if q < r[0] - l.end_stop_rad || q > r[1] + l.end_stop_rad {
+                let why = format!(
+                    "joint {j} read {:.2} deg, beyond [{:.1}, {:.1}] deg by more than {:.1} deg",
+                    deg(q),
+                    deg(r[0]),
+                    deg(r[1]),
+                    deg(l.end_stop_rad)
+                );
+                return self.trip_on(o.t_s, "supervisor.range_deg", why);
+            }
+        }
+        if let Some(&w) = o.rates_radps.iter().find(|w| w.abs() > l.max_speed_radps) {
+            let why = format!(
+                "a joint read {:.1} deg/s (limit {:.1})",
+                deg(w),
+                deg(l.max_speed_radps)
+            );
+            return self.trip_on(o.t_s, "supervisor.max_speed_degps", why);
+        }
+        if let Some(&f) = o.forces_n.iter().find(|f| f.abs() > l.max_force_n) {
+            let why = format!("a load cell read {f:.1} N (limit {:.1} N)", l.max_force_n);
+            return self.trip_on(o.t_s, "supervisor.max_force_n", why);
+        }
+        if let Some(&u) = o.torques_nm.iter().find(|u| u.abs() > l.max_torque_nm) {
+            let why = format!(
+                "an actuator was asked {u:.2} (limit {:.2})",
+                l.max_torque_nm
+            );
+            return self.trip_on(o.t_s, "supervisor.max_torque_nm", why);
+        }
+        if let Some(reference) = o.reference_rad {
+            for (j, (&q, &r)) in o.angles_rad.iter().zip(reference).enumerate() {
+                if (q - r).abs() > l.following_rad {
+                    let why = format!(
+                        "joint {j} is {:.2} deg from its reference (limit {:.2})",
+                        deg(q - r),
+                        deg(l.following_rad)
+                    );
+                    return self.trip_on(o.t_s, "supervisor.following_error_deg", why);
+                }
+            }
+        }
+        self.stale(o)
+    }
+
+    /// A reading unchanged to the bit for `stale_s` while the reference moved by more than
+    /// half a degree.
+    fn stale(&mut self, o: &Observation) -> Option<&Trip> {
+        let moving = |a: Option<f64>, b: Option<f64>| match (a, b) {
+            (Some(a), Some(b)) => (a - b).abs() > 0.5f64.to_radians(),
+            _ => false,
+        };
+        let reference = |k: usize| {
+            o.reference_rad
+                .and_then(|r| r.get(k.min(r.len().saturating_sub(1))).copied())
+        };
+        let values = o.angles_rad.iter().chain(o.others).copied();
+        let mut hit = None;
+        for (k, v) in values.enumerate() {
+            let r = reference(k);
+            if self.channels.len() <= k {
+                self.channels.push(Channel {
+                    value: v,
+                    since_s: o.t_s,
+                    reference_at_since: r,
+                });
+                continue;
+            }
+            let c = &mut self.channels[k];
+            if c.value.to_bits() != v.to_bits() {
+                *c = Channel {
+                    value: v,
+                    since_s: o.t_s,
+                    reference_at_since: r,
+                };
+            } else if o.t_s - c.since_s >= self.limits.stale_s - 1e-9
+                && moving(c.reference_at_since, r)
+                && hit.is_none()
+            {
+                hit = Some((k, o.t_s - c.since_s));
+            }
+        }
+        let (k, dt) = hit?;
+        let what = if k < o.angles_rad.len() {
+            "an encoder"
+        } else {
+            "a load cell or torque meter"
+        };
+        self.trip_on(
+            o.t_s,
+            "supervisor.stale_s",
+            format!("{what} read the same value for {dt:.3} s while the reference moved"),
+        )
+    }
+
+    /// What the plant applies at `t_s` (a physics step); notes when the safe state is in
+    /// force.
+    pub fn output(&mut self, t_s: f64) -> Output {
+        let Some(trip) = &self.trip else {
+            return Output::Normal;
+        };
+        if !self.limits.enabled {
+            return Output::Normal;
+        }
+        let since = t_s - trip.t_s;
+        let out = match self.limits.response {
+            Response::Stop if since < self.limits.ramp_s => {
+                Output::Ramp(1.0 - since / self.limits.ramp_s)
+            }
+            r => Output::Safe(r),
+        };
+        if matches!(out, Output::Safe(_)) && self.safe_s.is_none() {
+            self.safe_s = Some(t_s);
+        }
+        out
+    }
+}
