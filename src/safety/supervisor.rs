@@ -51,11 +51,14 @@ pub struct Limits {
 pub struct Observation<'a> {
     /// Time, s.
     pub t_s: f64,
-    /// The encoders' angles of the patient joints, rad (as the sensors deliver them).
+    /// The patient joints' angles as the device measures them, rad (the end stops; empty on
+    /// a device that cannot see them).
     pub angles_rad: &'a [f64],
-    /// Their rates, rad/s.
+    /// The measured rates of the device's joints, rad/s.
     pub rates_radps: &'a [f64],
-    /// The reference the device drives each joint to, rad (`None`: no following check).
+    /// The device's encoders, rad.
+    pub encoders_rad: &'a [f64],
+    /// The reference the device drives each encoder to, rad (`None`: no following check).
     pub reference_rad: Option<&'a [f64]>,
     /// The interaction forces the device measures or commands, N.
     pub forces_n: &'a [f64],
@@ -194,7 +197,7 @@ impl Supervisor {
             return self.trip_on(o.t_s, "supervisor.max_torque_nm", why);
         }
         if let Some(reference) = o.reference_rad {
-            for (j, (&q, &r)) in o.angles_rad.iter().zip(reference).enumerate() {
+            for (j, (&q, &r)) in o.encoders_rad.iter().zip(reference).enumerate() {
                 if (q - r).abs() > l.following_rad {
                     let why = format!(
                         "joint {j} is {:.2} deg from its reference (limit {:.2})",
@@ -219,7 +222,7 @@ impl Supervisor {
             o.reference_rad
                 .and_then(|r| r.get(k.min(r.len().saturating_sub(1))).copied())
         };
-        let values = o.angles_rad.iter().chain(o.others).copied();
+        let values = o.encoders_rad.iter().chain(o.others).copied();
         let mut hit = None;
         for (k, v) in values.enumerate() {
             let r = reference(k);
@@ -246,7 +249,7 @@ impl Supervisor {
             }
         }
         let (k, dt) = hit?;
-        let what = if k < o.angles_rad.len() {
+        let what = if k < o.encoders_rad.len() {
             "an encoder"
         } else {
             "a load cell or torque meter"

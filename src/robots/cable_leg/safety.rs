@@ -104,6 +104,7 @@ pub fn supervise(
         t_s: s.t_s,
         angles_rad: &s.q,
         rates_radps: &s.qd,
+        encoders_rad: &s.q,
         reference_rad: Some(&path.position(s.t_s)),
         forces_n: &cmd.forces_n,
         torques_nm: &[b.x, b.y],

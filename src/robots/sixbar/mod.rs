@@ -45,6 +45,7 @@ pub mod metrics;
 pub mod model;
 pub mod recording;
 pub mod run;
+pub mod safety;
 pub mod setup;
 pub mod synthesis;
 pub mod training;
@@ -79,10 +80,16 @@ impl Prepared for Setup {
 
     fn metric_names(&self) -> Vec<String> {
         let (human, estimator) = (self.human.is_some(), self.estimator.is_some());
-        match self.left {
+        let mut names = match self.left {
             None => metrics::metric_names(human, estimator),
             Some(_) => bilateral_metrics::metric_names(human, estimator),
-        }
+        };
+        names.extend(crate::safety::metric_names(self.safety.as_ref()));
+        names
+    }
+
+    fn safety(&self) -> Option<&crate::safety::Plan> {
+        self.safety.as_ref()
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

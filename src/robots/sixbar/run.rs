@@ -236,9 +236,19 @@ struct SixbarPlant<'a> {
     /// Delivers the true human torque to the controller (its estimator is the truth).
     oracle: bool,
     rows: Option<Vec<TrainingRow>>,
+    /// Faults and the supervisor (`[[fault]]`, `[supervisor]`), if the scenario has either.
+    safety: Option<super::safety::CrankSafety>,
 }
 
 impl SixbarPlant<'_> {
+    /// The person's hip and knee (the right leg's, or the linkage's own without a person).
+    fn leg_rad(&self, state: &JointState) -> Vec<f64> {
+        match &self.sides[0].human {
+            Some(h) => h.human.joints.map(|j| state.q[j]).to_vec(),
+            None => Vec::new(),
+        }
+    }
+
     /// The true human torque at the crank, both legs' (N·m).
     fn truth_nm(&self) -> f64 {
         self.sides
@@ -390,11 +400,24 @@ impl Plant for SixbarPlant<'_> {
             }
         }
         let truth = (self.oracle && self.sides[0].human.is_some()).then(|| self.truth_nm());
-        Sensors {
+        let sensors = Sensors {
             t_s: at.t_s,
             crank_rad: (q / step).round() * step,
             load_cells_n,
             true_human_torque_nm: truth,
+        };
+        match self.safety.as_mut() {
+            Some(s) => s.sensed(sensors),
+            None => sensors,
+        }
+    }
+
+    fn timing(&mut self, state: &JointState, at: ControlInstant) -> cosim::Timing {
+        let leg = self.leg_rad(state);
+        let percent = 100.0 * self.sides[0].fraction(state.q[self.crank]).rem_euclid(1.0);
+        match self.safety.as_mut() {
+            Some(s) => s.control_instant(at.t_s, percent, &leg),
+            None => cosim::Timing::OnTime,
         }
     }
 
@@ -405,10 +428,18 @@ impl Plant for SixbarPlant<'_> {
         at: ControlInstant,
         sensors: &Sensors,
         cmd: &Command,
-        trace: Option<&mut Trace>,
+        mut trace: Option<&mut Trace>,
     ) -> Result<Flow> {
         let peak = self.setup.file.motor.peak_torque_nm;
         self.applied_nm = cmd.torque_nm.clamp(-peak, peak);
+        if let Some(s) = self.safety.as_mut() {
+            s.supervise(sensors, cmd, self.sides.len());
+            if let Some(t) = trace.as_deref_mut() {
+                for (te, text) in s.safety.take_events() {
+                    t.event(te, (te / self.setup.schedule.dt_s).round() as i64, text);
+                }
+            }
+        }
         let q = state.q[self.crank];
         let measured: Vec<Measured> = self
             .sides
@@ -433,9 +464,31 @@ impl Plant for SixbarPlant<'_> {
         _step: u64,
         t_s: f64,
     ) {
-        world.apply_joint_effort(self.crank, self.applied_nm);
+        let torque = match self.safety.as_mut() {
+            Some(s) => {
+                let peak = self.setup.file.motor.peak_torque_nm;
+                s.torque(self.applied_nm, state.qd[self.crank], peak, t_s)
+            }
+            None => self.applied_nm,
+        };
+        world.apply_joint_effort(self.crank, torque);
         for side in &self.sides {
             side.actuate(world, state, self.crank, t_s);
+        }
+        if let (Some(s), Some(h)) = (self.safety.as_ref(), &self.sides[0].human) {
+            for (k, j) in h.human.joints.iter().enumerate() {
+                world.apply_joint_effort(*j, s.safety.faults.patient_torque(k, t_s));
+            }
+        }
+        let leg = self.leg_rad(state);
+        if let Some(s) = self.safety.as_mut() {
+            let forces: Vec<f64> = self
+                .sides
+                .iter()
+                .filter_map(|d| d.human.as_ref())
+                .flat_map(|h| h.forces)
+                .collect();
+            s.safety.measure(&leg, &forces, &[torque]);
         }
     }
 
@@ -567,6 +620,10 @@ impl Setup {
             rec,
             oracle: matches!(self.estimator, Some(Estimator::Truth)),
             rows: collect.then(Vec::new),
+            safety: self
+                .safety
+                .as_ref()
+                .map(|p| super::safety::CrankSafety::new(p.start(f.scenario.seed))),
         };
         let mut controller = Controller::new(
             &f.controller,
@@ -585,10 +642,13 @@ impl Setup {
             trace,
             sink,
         )?;
-        let (metrics, per_cycle) = match &plant.figures {
+        let (mut metrics, per_cycle) = match &plant.figures {
             Figures::One(acc) => (acc.finish(), acc.per_cycle()),
             Figures::Two(acc) => (acc.finish(), acc.per_cycle()),
         };
+        if let Some(s) = plant.safety.as_ref() {
+            s.safety.finish(&mut metrics);
+        }
         Ok((
             RunOutput {
                 per_cycle,

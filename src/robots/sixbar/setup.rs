@@ -40,6 +40,8 @@ pub struct Setup {
     pub estimator: Option<Estimator>,
     /// Every joint's start, positions and rates.
     initial: (Vec<f64>, Vec<f64>),
+    /// The scenario's faults and supervisor (`[[fault]]`, `[supervisor]`), if it has either.
+    pub safety: Option<crate::safety::Plan>,
 }
 
 /// The largest loop gap the initial pose may leave (m).
@@ -108,7 +110,10 @@ impl Setup {
                 ),
             )
         })?;
+        let legs = 1 + usize::from(left.is_some());
+        let safety = super::safety::plan(scenario, &file, &gait, human.is_some(), legs)?;
         Ok(Setup {
+            safety,
             file,
             model,
             linkage,

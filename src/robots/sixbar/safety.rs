@@ -1,0 +1,147 @@
+//! The six-bar's faults and supervisor ([`crate::safety`]): one crank motor, the crank
+//! encoder, the braces' load cells (thigh and shank of each leg), the strapped-in person's hip
+//! and knee; the exercise's range is the normative gait's (its thigh and knee over the
+//! stride) widened by 5°, since the linkage's path departs from it by a few degrees; the
+//! response is the e-stop, which cuts the motor's power. The supervisor sees the crank
+//! encoder (its rate is the encoder's difference over a period), the crank's reference, the
+//! load cells and the commanded torque; the device does not measure the person's joints, so
+//! there is no end stop of theirs (the linkage is its own).
+
+use super::config::SixbarFile;
+use super::controller::{Command, Sensors};
+use super::gait::Gait;
+use crate::cosim::Timing;
+use crate::error::Result;
+use crate::safety::{Class, Context, Observation, Output, Plan, Profile, Response, Safety};
+use crate::scenario::Scenario;
+
+/// The load cells' names, in the sensors' order.
+pub const LOAD_CELLS: [&str; 4] = [
+    "thigh_cell",
+    "shank_cell",
+    "left_thigh_cell",
+    "left_shank_cell",
+];
+
+/// The plan of the file's `[[fault]]` and `[supervisor]`, if it has either.
+pub fn plan(
+    scenario: &Scenario,
+    file: &SixbarFile,
+    gait: &Gait,
+    human: bool,
+    legs: usize,
+) -> Result<Option<Plan>> {
+    let span = |v: &[f64]| {
+        let margin = 5f64.to_radians();
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        [lo - margin, hi + margin]
+    };
+    let cells = match human {
+        true => LOAD_CELLS[..2 * legs]
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+        false => Vec::new(),
+    };
+    let peak = file.motor.peak_torque_nm;
+    let profile = Profile {
+        cables: Vec::new(),
+        actuators: vec!["crank_motor".into()],
+        encoders: vec!["crank".into()],
+        load_cells: cells,
+        inclinometers: Vec::new(),
+        joints: match human {
+            true => vec!["hip".into(), "knee".into()],
+            false => Vec::new(),
+        },
+        states: Vec::new(),
+        gait: true,
+        range_rad: vec![span(&gait.thigh), span(&gait.knee)],
+        max_speed_radps: 3.0 * file.controller.speed_radps.abs().max(0.5),
+        max_force_n: 400.0,
+        max_torque_nm: peak * 1.01,
+        following_rad: 10f64.to_radians(),
+        response: Response::TorqueOff,
+        preferred: Vec::new(),
+    };
+    Plan::new(scenario, &file.fault, file.supervisor.as_ref(), profile)
+}
+
+/// The six-bar's safety layer: the shared one and the crank encoder's last reading.
+#[derive(Clone, Debug)]
+pub struct CrankSafety {
+    /// Faults, supervisor, harm.
+    pub safety: Safety,
+    last: Option<(f64, f64)>,
+}
+
+impl CrankSafety {
+    /// A run's.
+    pub fn new(safety: Safety) -> CrankSafety {
+        CrankSafety { safety, last: None }
+    }
+
+    /// At a control instant: the triggers (the crank's gait percent, the person's joints),
+    /// the timing and the watchdog.
+    pub fn control_instant(&mut self, t_s: f64, gait_percent: f64, leg: &[f64]) -> Timing {
+        self.safety.control_instant(&Context {
+            t_s,
+            gait_percent: Some(gait_percent),
+            state: None,
+            angles_rad: leg,
+        });
+        self.safety.timing(t_s)
+    }
+
+    /// The sensors as the faults leave them.
+    pub fn sensed(&mut self, mut s: Sensors) -> Sensors {
+        let (t, f) = (s.t_s, &mut self.safety.faults);
+        s.crank_rad = f.sensor(Class::Encoder, 0, t, s.crank_rad);
+        for (leg, cells) in s.load_cells_n.iter_mut().enumerate() {
+            for (k, v) in cells.iter_mut().enumerate() {
+                *v = f.sensor(Class::LoadCell, 2 * leg + k, t, *v);
+            }
+        }
+        s
+    }
+
+    /// The supervisor's checks: the crank encoder against its reference, its rate, the load
+    /// cells, the commanded torque.
+    pub fn supervise(&mut self, s: &Sensors, cmd: &Command, legs: usize) {
+        let rate = match self.last {
+            Some((t, q)) if s.t_s > t => (s.crank_rad - q) / (s.t_s - t),
+            _ => 0.0,
+        };
+        self.last = Some((s.t_s, s.crank_rad));
+        let cells: Vec<f64> = s
+            .load_cells_n
+            .iter()
+            .take(legs)
+            .flatten()
+            .copied()
+            .collect();
+        self.safety.supervise(&Observation {
+            t_s: s.t_s,
+            angles_rad: &[],
+            rates_radps: &[rate],
+            encoders_rad: &[s.crank_rad],
+            reference_rad: Some(&[cmd.reference[0]]),
+            forces_n: &cells,
+            torques_nm: &[cmd.torque_nm],
+            others: &cells,
+        });
+    }
+
+    /// The crank torque at `t_s` for the held `asked` (N·m, within the motor's peak): the
+    /// supervisor's response (the e-stop: none; a brake: a stiff viscous one up to the peak;
+    /// a controlled stop: ramped to none), then the motor's faults.
+    pub fn torque(&mut self, asked: f64, speed_radps: f64, peak: f64, t_s: f64) -> f64 {
+        match self.safety.output(t_s) {
+            Output::Normal => self.safety.faults.actuator(0, t_s, asked, None),
+            Output::Ramp(s) => self.safety.faults.actuator(0, t_s, s * asked, None),
+            Output::Safe(Response::Brake) => (-200.0 * speed_radps).clamp(-peak, peak),
+            Output::Safe(_) => 0.0,
+        }
+    }
+}
