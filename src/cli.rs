@@ -42,7 +42,7 @@ pub enum Command {
     /// Inject every fault kind (cables, actuators, sensors, timing, patient) at several onsets
     /// into a scenario, with its safety supervisor on (or `--supervisor off`), in parallel;
     /// write matrix.csv, matrix.md and matrix.png.
-    Faults(crate::safety::matrix::FaultArgs),
+    Faults(crate::faults::FaultArgs),
     /// Merge the shard files of a sharded cohort into the outputs of an unsharded one.
     CohortMerge(crate::cohort::command::CohortMergeArgs),
     /// Synthesise the six-bar gait trainer's linkage to normative gait: write its URDF and a
@@ -175,7 +175,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(args) => sweep(&args),
         Command::SweepMerge(args) => sweep_merge(&args),
         Command::Cohort(args) => crate::cohort::command::cohort(&args, jobs(args.jobs), &emit),
-        Command::Faults(args) => crate::safety::matrix::command(&args, jobs(args.jobs), &emit),
+        Command::Faults(args) => crate::faults::command(&args, jobs(args.jobs), &emit),
         Command::CohortMerge(args) => crate::cohort::command::merge(&args, &emit),
         Command::SynthSixbar(args) => crate::robots::sixbar::command::synth(&args),
         Command::TrainEstimator(args) => crate::robots::sixbar::training::command(&args),

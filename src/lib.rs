@@ -24,6 +24,8 @@ pub mod cli;
 pub mod cohort;
 pub mod cosim;
 pub mod error;
+pub mod fault_sections;
+pub mod faults;
 pub mod human;
 pub mod interrupt;
 pub mod linkage;

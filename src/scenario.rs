@@ -376,12 +376,12 @@ macro_rules! scenario_file {
             /// see [`crate::cohort`]; a run ignores it).
             #[serde(default)]
             pub cohort: Option<toml::Value>,
-            /// `[[fault]]`: faults injected into the run (see [`crate::safety`]).
+            /// `[[fault]]`: faults injected into the run (see `crate::safety`).
             #[serde(default)]
-            pub fault: Vec<$crate::safety::FaultSection>,
-            /// `[supervisor]`: the safety supervisor (see [`crate::safety`]).
+            pub fault: Vec<$crate::fault_sections::FaultSection>,
+            /// `[supervisor]`: the safety supervisor (see `crate::safety`).
             #[serde(default)]
-            pub supervisor: Option<$crate::safety::SupervisorSection>,
+            pub supervisor: Option<$crate::fault_sections::SupervisorSection>,
             $($fields)*
         }
     };

@@ -265,8 +265,30 @@ pub fn robot(scenario: &Scenario) -> Result<&'static dyn Robot> {
 pub fn prepare(scenario: &Scenario) -> Result<Box<dyn Prepared>> {
     let prepared = robot(scenario)?.prepare(scenario)?;
     check_reference(scenario, prepared.as_ref())?;
-    crate::safety::check_healthy(scenario, prepared.as_ref())?;
+    check_healthy(scenario, prepared.as_ref())?;
     Ok(prepared)
+}
+
+/// A scenario with `[[fault]]` or `[supervisor]` on a robot without hooks for them is
+/// refused; one with an acting supervisor is first run healthy (without its faults, no
+/// recording): a supervisor that trips on the healthy run is mis-configured, and the error
+/// names the limit it broke and when.
+pub fn check_healthy(scenario: &Scenario, prepared: &dyn Prepared) -> Result<()> {
+    let Some(plan) = prepared.safety() else {
+        if crate::safety::declared(scenario) {
+            return Err(scenario.error(format!(
+                "robot '{}' has no fault or supervisor hooks: remove [[fault]] and [supervisor]",
+                scenario.meta.robot
+            )));
+        }
+        return Ok(());
+    };
+    if !plan.limits.enabled {
+        return Ok(());
+    }
+    let healthy = crate::safety::without_faults(scenario)?;
+    let out = robot(&healthy)?.prepare(&healthy)?.simulate(false)?;
+    crate::safety::healthy_trip(scenario, &out.metrics)
 }
 
 /// Checks the `[reference]` keys of a prepared scenario against its metrics.

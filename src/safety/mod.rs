@@ -9,7 +9,9 @@
 //! - [`supervisor`]: the supervisor between controller and plant: it reads the device's own
 //!   sensors and command, trips on the first limit broken, and tells the plant what to apply
 //!   (a controlled stop, safe torque off, the brakes).
-//! - [`matrix`]: `rehabsim faults`, every fault kind at several onsets, in parallel.
+//! - [`plan`]: the checks of the sections against the robot's [`Profile`].
+//!
+//! `rehabsim faults` ([`crate::faults`]) runs every fault kind at several onsets.
 //!
 //! A robot declares what it has in a [`Profile`] (its cables, actuators, sensors and patient
 //! joints by name, its exercise's range, its default limits and response); [`Plan::new`]
@@ -20,7 +22,7 @@
 
 pub mod config;
 pub mod fault;
-pub mod matrix;
+pub mod plan;
 pub mod supervisor;
 
 pub use config::{Class, FaultKind, FaultSection, Response, SupervisorSection, TriggerSection};
@@ -124,6 +126,10 @@ pub const METRICS: [&str; 9] = [
 /// The limb may leave its range by this much in a safe run, rad (5 deg).
 pub const EXCURSION_LIMIT_RAD: f64 = 0.087_266_462_599_716_48;
 
+/// The excursion a safe run may reach, rad: [`EXCURSION_LIMIT_RAD`] and 0.01 deg, what the
+/// engine's joint limit gives (the cable leg's knee on its hyperextension stop, 5 deg beyond).
+const EXCURSION_TOLERANCE_RAD: f64 = EXCURSION_LIMIT_RAD + 0.01 * std::f64::consts::PI / 180.0;
+
 impl Plan {
     /// The plan of `scenario`'s `faults` and `supervisor` for a robot of `profile`; `None`
     /// when the scenario has neither. `period_s`: the control period.
@@ -139,9 +145,9 @@ impl Plan {
         let checked = faults
             .iter()
             .enumerate()
-            .map(|(i, f)| check_fault(scenario, i, f, &profile))
+            .map(|(i, f)| plan::check_fault(scenario, i, f, &profile))
             .collect::<Result<Vec<_>>>()?;
-        let limits = check_supervisor(scenario, supervisor, &profile)?;
+        let limits = plan::check_supervisor(scenario, supervisor, &profile)?;
         Ok(Some(Plan {
             faults: checked,
             limits,
@@ -160,253 +166,6 @@ impl Plan {
             events: Vec::new(),
         }
     }
-}
-
-fn check_fault(scenario: &Scenario, i: usize, f: &FaultSection, p: &Profile) -> Result<Fault> {
-    let key = |k: &str| format!("fault[{i}].{k}");
-    let kind = f.kind;
-    let class = kind.class();
-    let names = p.names(class);
-    let (target, target_name) = match (&f.target, class) {
-        (_, Class::Timing) => (0, "the control loop".to_string()),
-        (Some(t), _) => match names.iter().position(|n| n == t) {
-            Some(k) => (k, t.clone()),
-            None => {
-                let has = match names.is_empty() {
-                    true => format!("robot '{}' has no {}", scenario.meta.robot, class.noun()),
-                    false => format!("its {}s: {}", class.noun(), names.join(", ")),
-                };
-                return Err(scenario.error_at(
-                    &key("target"),
-                    format!(
-                        "{} = \"{t}\" names no {} of the robot ({}); {has}",
-                        key("target"),
-                        class.noun(),
-                        kind.name()
-                    ),
-                ));
-            }
-        },
-        (None, _) => match names.first() {
-            Some(n) => (0, n.clone()),
-            None => {
-                return Err(scenario.error_at(
-                    &key("kind"),
-                    format!(
-                        "{} = \"{}\": robot '{}' has no {} for it to act on",
-                        key("kind"),
-                        kind.name(),
-                        scenario.meta.robot,
-                        class.noun()
-                    ),
-                ))
-            }
-        },
-    };
-    let end = scenario.meta.duration_s;
-    if !(f.onset_s.is_finite() && f.onset_s >= 0.0 && f.onset_s < end) {
-        return Err(scenario.error_at(
-            &key("onset_s"),
-            format!("{} = {} must be a time within the run, in [0, {end}) s (scenario.duration_s = {end}): an onset at or after the run's end never happens", key("onset_s"), f.onset_s),
-        ));
-    }
-    let duration_s = match f.duration_s.or(kind.default_duration_s()) {
-        Some(d) if !(d.is_finite() && d > 0.0) => {
-            return Err(scenario.error_at(
-                &key("duration_s"),
-                format!(
-                    "{} must be a positive number of seconds, got {d}",
-                    key("duration_s")
-                ),
-            ));
-        }
-        Some(_) if kind == FaultKind::CableSnap && f.duration_s.is_some() => {
-            return Err(scenario.error_at(&key("duration_s"), format!("{}: a snapped cable does not mend; leave duration_s out (cable_slack lasts a time)", key("duration_s"))));
-        }
-        d => d,
-    };
-    let magnitude = f.magnitude.unwrap_or(kind.default_magnitude());
-    let range = match kind {
-        FaultKind::TorqueLoss => 0.0..1.0 + 1e-12,
-        FaultKind::LowSaturation
-        | FaultKind::LoadCellSaturation
-        | FaultKind::LoadCellNoise
-        | FaultKind::CableSlip => 0.0..f64::MAX,
-        _ => f64::MIN..f64::MAX,
-    };
-    scenario.check_range(
-        &key("magnitude"),
-        magnitude,
-        range,
-        &format!(
-            "the magnitude of {} (its unit: see the fault table)",
-            kind.name()
-        ),
-    )?;
-    let onset = match &f.trigger {
-        None => Onset::At(f.onset_s),
-        Some(t) => check_trigger(scenario, i, t, f.onset_s, p)?,
-    };
-    Ok(Fault {
-        kind,
-        target,
-        target_name,
-        onset,
-        duration_s,
-        magnitude,
-    })
-}
-
-fn check_trigger(
-    scenario: &Scenario,
-    i: usize,
-    t: &TriggerSection,
-    after_s: f64,
-    p: &Profile,
-) -> Result<Onset> {
-    let key = format!("fault[{i}].trigger");
-    let bad = |m: String| scenario.error_at(&key, format!("{key}: {m}"));
-    match (&t.state, t.gait_percent, &t.joint, t.angle_deg) {
-        (Some(s), None, None, None) => {
-            if !p.states.contains(s) {
-                return Err(bad(match p.states.is_empty() {
-                    true => format!("robot '{}' has no state machine", scenario.meta.robot),
-                    false => format!(
-                        "state = \"{s}\" is not a state of the machine; its states: {}",
-                        p.states.join(", ")
-                    ),
-                }));
-            }
-            Ok(Onset::State {
-                after_s,
-                state: s.clone(),
-            })
-        }
-        (None, Some(g), None, None) => {
-            if !p.gait {
-                return Err(bad(format!(
-                    "robot '{}' has no gait cycle for gait_percent",
-                    scenario.meta.robot
-                )));
-            }
-            if !(g.is_finite() && (0.0..100.0).contains(&g)) {
-                return Err(bad(format!("gait_percent must be in [0, 100), got {g}")));
-            }
-            Ok(Onset::Gait {
-                after_s,
-                percent: g,
-            })
-        }
-        (None, None, Some(j), Some(a)) => match p.joints.iter().position(|n| n == j) {
-            Some(joint) if a.is_finite() => Ok(Onset::Angle {
-                after_s,
-                joint,
-                angle_rad: a.to_radians(),
-            }),
-            Some(_) => Err(bad(format!("angle_deg must be finite, got {a}"))),
-            None => Err(bad(format!(
-                "joint = \"{j}\" is not a joint of the robot; its joints: {}",
-                p.joints.join(", ")
-            ))),
-        },
-        _ => Err(bad(
-            "give one of: state = \"...\", gait_percent = P, or joint = \"...\" with angle_deg = A"
-                .into(),
-        )),
-    }
-}
-
-fn check_supervisor(
-    scenario: &Scenario,
-    s: Option<&SupervisorSection>,
-    p: &Profile,
-) -> Result<Limits> {
-    let default = SupervisorSection {
-        enabled: false,
-        range_deg: Default::default(),
-        end_stop_margin_deg: None,
-        max_speed_degps: None,
-        max_force_n: None,
-        max_torque_nm: None,
-        following_error_deg: None,
-        stale_s: None,
-        watchdog_periods: None,
-        safe_within_s: None,
-        response: None,
-        ramp_s: None,
-    };
-    let s = s.unwrap_or(&default);
-    let mut range_rad = p.range_rad.clone();
-    for (name, r) in &s.range_deg {
-        let key = format!("supervisor.range_deg.{name}");
-        let Some(j) = p.joints.iter().position(|n| n == name) else {
-            return Err(scenario.error_at(
-                "supervisor.range_deg",
-                format!(
-                    "{key}: '{name}' is not a joint of the robot; its joints: {}",
-                    p.joints.join(", ")
-                ),
-            ));
-        };
-        if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1]) {
-            return Err(scenario.error_at(
-                "supervisor.range_deg",
-                format!(
-                    "{key} = [{}, {}] must be [low, high] deg with low < high",
-                    r[0], r[1]
-                ),
-            ));
-        }
-        range_rad[j] = [r[0].to_radians(), r[1].to_radians()];
-    }
-    let positive = |key: &str, v: f64| {
-        scenario.check_range(&format!("supervisor.{key}"), v, 1e-12..f64::MAX, "positive")
-    };
-    let end_stop = s.end_stop_margin_deg.unwrap_or(2.0);
-    scenario.check_range(
-        "supervisor.end_stop_margin_deg",
-        end_stop,
-        0.0..f64::MAX,
-        "non-negative, deg",
-    )?;
-    let speed = s
-        .max_speed_degps
-        .map(f64::to_radians)
-        .unwrap_or(p.max_speed_radps);
-    positive("max_speed_degps", speed)?;
-    let force = s.max_force_n.unwrap_or(p.max_force_n);
-    positive("max_force_n", force)?;
-    let torque = s.max_torque_nm.unwrap_or(p.max_torque_nm);
-    positive("max_torque_nm", torque)?;
-    let following = s
-        .following_error_deg
-        .map(f64::to_radians)
-        .unwrap_or(p.following_rad);
-    positive("following_error_deg", following)?;
-    let stale = s.stale_s.unwrap_or(0.05);
-    positive("stale_s", stale)?;
-    let within = s.safe_within_s.unwrap_or(0.1);
-    positive("safe_within_s", within)?;
-    let ramp = s.ramp_s.unwrap_or(0.05);
-    positive("ramp_s", ramp)?;
-    let response = s.response.unwrap_or(p.response);
-    if response == Response::Stop && ramp > within {
-        return Err(scenario.error_at("supervisor.ramp_s", format!("supervisor.ramp_s = {ramp} is longer than supervisor.safe_within_s = {within}: the controlled stop could never reach the safe state in time")));
-    }
-    Ok(Limits {
-        enabled: s.enabled,
-        range_rad,
-        end_stop_rad: end_stop.to_radians(),
-        max_speed_radps: speed,
-        max_force_n: force,
-        max_torque_nm: torque,
-        following_rad: following,
-        stale_s: stale,
-        watchdog_periods: s.watchdog_periods.unwrap_or(1),
-        safe_within_s: within,
-        response,
-        ramp_s: ramp,
-    })
 }
 
 /// A run's faults, supervisor and the harm the engine's motion did, measured.
@@ -508,7 +267,7 @@ impl Safety {
             (true, Some(_), None) => false,
         };
         m.number("safety.safe_within_limit", f64::from(u8::from(in_time)));
-        let unharmed = self.excursion_rad <= EXCURSION_LIMIT_RAD
+        let unharmed = self.excursion_rad <= EXCURSION_TOLERANCE_RAD
             && self.peak_force_n <= l.max_force_n
             && in_time;
         m.number("safety.ended_safe", f64::from(u8::from(unharmed)));
@@ -536,7 +295,7 @@ pub fn metric_names(plan: Option<&Plan>) -> Vec<String> {
 }
 
 /// Whether a scenario's text has `[[fault]]` or `[supervisor]`.
-fn declared(scenario: &Scenario) -> bool {
+pub fn declared(scenario: &Scenario) -> bool {
     toml::from_str::<toml::Table>(&scenario.text)
         .map(|t| t.contains_key("fault") || t.contains_key("supervisor"))
         .unwrap_or(false)
@@ -551,30 +310,6 @@ pub fn without_faults(scenario: &Scenario) -> Result<Scenario> {
     let mut s = Scenario::from_text(&text, &scenario.source, &scenario.dir, &[])?;
     s.overridden = true;
     Ok(s)
-}
-
-/// A scenario with `[[fault]]` or `[supervisor]` on a robot without hooks for them is
-/// refused; one with an acting supervisor is first run healthy (without its faults, no
-/// recording): a supervisor that trips on the healthy run is mis-configured, and the error
-/// names the limit it broke and when.
-pub fn check_healthy(scenario: &Scenario, prepared: &dyn crate::robots::Prepared) -> Result<()> {
-    let Some(plan) = prepared.safety() else {
-        if declared(scenario) {
-            return Err(scenario.error(format!(
-                "robot '{}' has no fault or supervisor hooks: remove [[fault]] and [supervisor]",
-                scenario.meta.robot
-            )));
-        }
-        return Ok(());
-    };
-    if !plan.limits.enabled {
-        return Ok(());
-    }
-    let healthy = without_faults(scenario)?;
-    let out = crate::robots::robot(&healthy)?
-        .prepare(&healthy)?
-        .simulate(false)?;
-    healthy_trip(scenario, &out.metrics)
 }
 
 /// The error of a healthy run whose supervisor tripped (its metrics), if it did.

@@ -296,7 +296,8 @@ impl Plant for LegPlant<'_, '_> {
         let forces = match self.safety.as_mut() {
             Some(leg) => {
                 let s = self.setup;
-                super::safety::tensions(leg, world, &s.cables, &s.limits, cmd.forces_n, t_s)
+                let frames = std::array::from_fn(|i| (s.cables[i].attachment, s.cables[i].anchor));
+                super::safety::tensions(leg, world, frames, &s.limits, cmd.forces_n, t_s)
             }
             None => cmd.forces_n,
         };

@@ -6,7 +6,6 @@
 use super::config::CableLegFile;
 use super::controller::{CableLimits, Command, Sensors, Trajectory};
 use super::dynamics::LegModel;
-use super::setup::CableRef;
 use crate::cosim::Timing;
 use crate::error::Result;
 use crate::physics::World;
@@ -138,15 +137,9 @@ impl LegSafety {
 }
 
 /// A cable's length (m) and its rate (m/s) in the engine.
-fn length(world: &World, c: &CableRef) -> (f64, f64) {
-    let (a, b) = (
-        world.frame_position(c.attachment),
-        world.frame_position(c.anchor),
-    );
-    let (va, vb) = (
-        world.frame_velocity(c.attachment),
-        world.frame_velocity(c.anchor),
-    );
+fn length(world: &World, (at, anchor): (usize, usize)) -> (f64, f64) {
+    let (a, b) = (world.frame_position(at), world.frame_position(anchor));
+    let (va, vb) = (world.frame_velocity(at), world.frame_velocity(anchor));
     let d = [b[0] - a[0], b[1] - a[1]];
     let l = d[0].hypot(d[1]).max(1e-9);
     (l, ((vb[0] - va[0]) * d[0] + (vb[1] - va[1]) * d[1]) / l)
@@ -161,7 +154,7 @@ fn length(world: &World, c: &CableRef) -> (f64, f64) {
 pub fn tensions(
     leg: &mut LegSafety,
     world: &World,
-    cables: &[CableRef],
+    cables: [(usize, usize); 4],
     limits: &[CableLimits; 4],
     forces: [f64; 4],
     t_s: f64,
@@ -171,14 +164,14 @@ pub fn tensions(
     let braked = matches!(out, Output::Safe(Response::Brake));
     if braked && leg.locked_m.is_none() {
         leg.locked_m = Some(std::array::from_fn(|i| {
-            length(world, &cables[i]).0 - forces[i] / BRAKE_STIFFNESS_N_PER_M
+            length(world, cables[i]).0 - forces[i] / BRAKE_STIFFNESS_N_PER_M
         }));
     }
     std::array::from_fn(|i| {
         let [lo, hi] = [limits[i].f_min_n, limits[i].f_max_n];
         let f = match (out, leg.locked_m) {
             (Output::Safe(Response::Brake), Some(locked)) => {
-                let (l, rate) = length(world, &cables[i]);
+                let (l, rate) = length(world, cables[i]);
                 let stretch = l - locked[i];
                 match stretch > 0.0 {
                     true => (BRAKE_STIFFNESS_N_PER_M * stretch + BRAKE_DAMPING_NS_PER_M * rate)

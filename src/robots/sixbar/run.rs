@@ -21,6 +21,7 @@ use super::human::Human;
 use super::metrics::{Accumulator, Instant};
 use super::model::Linkage;
 use super::recording::{HumanSample, Recorder, Sample};
+use super::safety::CrankSafety;
 use super::setup::Setup;
 use super::urdf::SIDE_SUFFIXES;
 use crate::cosim::noise::{stream, Gaussian};
@@ -237,18 +238,10 @@ struct SixbarPlant<'a> {
     oracle: bool,
     rows: Option<Vec<TrainingRow>>,
     /// Faults and the supervisor (`[[fault]]`, `[supervisor]`), if the scenario has either.
-    safety: Option<super::safety::CrankSafety>,
+    safety: Option<CrankSafety>,
 }
 
 impl SixbarPlant<'_> {
-    /// The person's hip and knee (the right leg's, or the linkage's own without a person).
-    fn leg_rad(&self, state: &JointState) -> Vec<f64> {
-        match &self.sides[0].human {
-            Some(h) => h.human.joints.map(|j| state.q[j]).to_vec(),
-            None => Vec::new(),
-        }
-    }
-
     /// The true human torque at the crank, both legs' (N·m).
     fn truth_nm(&self) -> f64 {
         self.sides
@@ -406,19 +399,14 @@ impl Plant for SixbarPlant<'_> {
             load_cells_n,
             true_human_torque_nm: truth,
         };
-        match self.safety.as_mut() {
-            Some(s) => s.sensed(sensors),
-            None => sensors,
-        }
+        self.safety.as_mut().map_or(sensors, |s| s.sensed(sensors))
     }
 
     fn timing(&mut self, state: &JointState, at: ControlInstant) -> cosim::Timing {
-        let leg = self.leg_rad(state);
-        let percent = 100.0 * self.sides[0].fraction(state.q[self.crank]).rem_euclid(1.0);
-        match self.safety.as_mut() {
-            Some(s) => s.control_instant(at.t_s, percent, &leg),
-            None => cosim::Timing::OnTime,
-        }
+        let joints = self.sides[0].human.as_ref().map(|h| h.human.joints);
+        let f = self.sides[0].fraction(state.q[self.crank]).rem_euclid(1.0);
+        let on = |s: &mut CrankSafety| s.control_instant(at.t_s, f, joints, state);
+        self.safety.as_mut().map_or(cosim::Timing::OnTime, on)
     }
 
     fn commanded(
@@ -433,12 +421,7 @@ impl Plant for SixbarPlant<'_> {
         let peak = self.setup.file.motor.peak_torque_nm;
         self.applied_nm = cmd.torque_nm.clamp(-peak, peak);
         if let Some(s) = self.safety.as_mut() {
-            s.supervise(sensors, cmd, self.sides.len());
-            if let Some(t) = trace.as_deref_mut() {
-                for (te, text) in s.safety.take_events() {
-                    t.event(te, (te / self.setup.schedule.dt_s).round() as i64, text);
-                }
-            }
+            s.supervise(sensors, cmd, self.sides.len(), trace.as_deref_mut());
         }
         let q = state.q[self.crank];
         let measured: Vec<Measured> = self
@@ -464,31 +447,24 @@ impl Plant for SixbarPlant<'_> {
         _step: u64,
         t_s: f64,
     ) {
-        let torque = match self.safety.as_mut() {
-            Some(s) => {
-                let peak = self.setup.file.motor.peak_torque_nm;
-                s.torque(self.applied_nm, state.qd[self.crank], peak, t_s)
-            }
-            None => self.applied_nm,
-        };
+        let (u, w, peak) = (
+            self.applied_nm,
+            state.qd[self.crank],
+            self.setup.file.motor.peak_torque_nm,
+        );
+        let torque = self
+            .safety
+            .as_mut()
+            .map_or(u, |s| s.torque(u, w, peak, t_s));
         world.apply_joint_effort(self.crank, torque);
         for side in &self.sides {
             side.actuate(world, state, self.crank, t_s);
         }
-        if let (Some(s), Some(h)) = (self.safety.as_ref(), &self.sides[0].human) {
-            for (k, j) in h.human.joints.iter().enumerate() {
-                world.apply_joint_effort(*j, s.safety.faults.patient_torque(k, t_s));
-            }
-        }
-        let leg = self.leg_rad(state);
         if let Some(s) = self.safety.as_mut() {
-            let forces: Vec<f64> = self
-                .sides
-                .iter()
-                .filter_map(|d| d.human.as_ref())
-                .flat_map(|h| h.forces)
-                .collect();
-            s.safety.measure(&leg, &forces, &[torque]);
+            let sides = self.sides.iter().filter_map(|d| d.human.as_ref());
+            let forces: Vec<f64> = sides.flat_map(|h| h.forces).collect();
+            let joints = self.sides[0].human.as_ref().map(|h| h.human.joints);
+            s.after_actuate(world, state, joints, &forces, torque, t_s);
         }
     }
 
@@ -620,10 +596,8 @@ impl Setup {
             rec,
             oracle: matches!(self.estimator, Some(Estimator::Truth)),
             rows: collect.then(Vec::new),
-            safety: self
-                .safety
-                .as_ref()
-                .map(|p| super::safety::CrankSafety::new(p.start(f.scenario.seed))),
+            safety: (self.safety.as_ref())
+                .map(|p| CrankSafety::new(p.start(f.scenario.seed), self)),
         };
         let mut controller = Controller::new(
             &f.controller,

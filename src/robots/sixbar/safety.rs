@@ -10,10 +10,12 @@
 use super::config::SixbarFile;
 use super::controller::{Command, Sensors};
 use super::gait::Gait;
-use crate::cosim::Timing;
+use crate::cosim::{JointState, Timing};
 use crate::error::Result;
+use crate::physics::World;
 use crate::safety::{Class, Context, Observation, Output, Plan, Profile, Response, Safety};
 use crate::scenario::Scenario;
+use crate::trace::Trace;
 
 /// The load cells' names, in the sensors' order.
 pub const LOAD_CELLS: [&str; 4] = [
@@ -74,17 +76,31 @@ pub struct CrankSafety {
     /// Faults, supervisor, harm.
     pub safety: Safety,
     last: Option<(f64, f64)>,
+    dt_s: f64,
 }
 
 impl CrankSafety {
     /// A run's.
-    pub fn new(safety: Safety) -> CrankSafety {
-        CrankSafety { safety, last: None }
+    pub fn new(safety: Safety, setup: &super::Setup) -> CrankSafety {
+        CrankSafety {
+            safety,
+            last: None,
+            dt_s: setup.schedule.dt_s,
+        }
     }
 
     /// At a control instant: the triggers (the crank's gait percent, the person's joints),
     /// the timing and the watchdog.
-    pub fn control_instant(&mut self, t_s: f64, gait_percent: f64, leg: &[f64]) -> Timing {
+    /// `fraction`: of the stride; `joints`: the person's hip and knee.
+    pub fn control_instant(
+        &mut self,
+        t_s: f64,
+        fraction: f64,
+        joints: Option<[usize; 2]>,
+        state: &JointState,
+    ) -> Timing {
+        let (gait_percent, leg) = (100.0 * fraction, leg_rad(joints, state));
+        let leg = &leg[..];
         self.safety.control_instant(&Context {
             t_s,
             gait_percent: Some(gait_percent),
@@ -108,7 +124,14 @@ impl CrankSafety {
 
     /// The supervisor's checks: the crank encoder against its reference, its rate, the load
     /// cells, the commanded torque.
-    pub fn supervise(&mut self, s: &Sensors, cmd: &Command, legs: usize) {
+    /// Its events (and the faults') go into `trace`'s log when there is one.
+    pub fn supervise(
+        &mut self,
+        s: &Sensors,
+        cmd: &Command,
+        legs: usize,
+        trace: Option<&mut Trace>,
+    ) {
         let rate = match self.last {
             Some((t, q)) if s.t_s > t => (s.crank_rad - q) / (s.t_s - t),
             _ => 0.0,
@@ -131,6 +154,11 @@ impl CrankSafety {
             torques_nm: &[cmd.torque_nm],
             others: &cells,
         });
+        if let Some(t) = trace {
+            for (te, text) in self.safety.take_events() {
+                t.event(te, (te / self.dt_s).round() as i64, text);
+            }
+        }
     }
 
     /// The crank torque at `t_s` for the held `asked` (N·m, within the motor's peak): the
@@ -143,5 +171,32 @@ impl CrankSafety {
             Output::Safe(Response::Brake) => (-200.0 * speed_radps).clamp(-peak, peak),
             Output::Safe(_) => 0.0,
         }
+    }
+}
+
+/// The person's hip and knee (the right leg's) from the engine, rad; none without a person.
+pub fn leg_rad(joints: Option<[usize; 2]>, state: &JointState) -> Vec<f64> {
+    joints.map_or(Vec::new(), |j| j.map(|j| state.q[j]).to_vec())
+}
+
+impl CrankSafety {
+    /// After the crank's torque: the patient's spasm or jerk at the person's `joints`, and the
+    /// harm measured (the person's joints, the braces' `forces`, the crank `torque`).
+    pub fn after_actuate(
+        &mut self,
+        world: &mut World,
+        state: &JointState,
+        joints: Option<[usize; 2]>,
+        forces: &[f64],
+        torque: f64,
+        t_s: f64,
+    ) {
+        if let Some(js) = joints {
+            for (k, j) in js.iter().enumerate() {
+                world.apply_joint_effort(*j, self.safety.faults.patient_torque(k, t_s));
+            }
+        }
+        self.safety
+            .measure(&leg_rad(joints, state), forces, &[torque]);
     }
 }

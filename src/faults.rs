@@ -4,11 +4,11 @@
 //! `DIR/matrix.csv`, `DIR/matrix.md` and `DIR/matrix.png` (the excursion beyond the range per
 //! kind and onset). `--supervisor off` runs the same matrix with the supervisor only watching.
 
-use super::config::ALL_KINDS;
-use super::{Class, FaultKind};
 use crate::error::{Error, Result};
 use crate::metrics::Metrics;
 use crate::record::AtomicFile;
+use crate::safety::config::ALL_KINDS;
+use crate::safety::{Class, FaultKind};
 use crate::scenario::Scenario;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
@@ -100,7 +100,7 @@ pub fn run(scenario: &Scenario, on: bool, onsets: &[f64], jobs: usize) -> Result
     let profile = plan.profile.clone();
     let out = prepared.simulate(false)?;
     if on {
-        super::healthy_trip(scenario, &out.metrics)?;
+        crate::safety::healthy_trip(scenario, &out.metrics)?;
     }
     let d = scenario.meta.duration_s;
     let onsets: Vec<f64> = match onsets.is_empty() {
@@ -236,7 +236,7 @@ pub fn write(dir: &Path, scenario: &str, on: bool, rows: &[Row]) -> Result<()> {
         ("fault onset_s", &x),
         ("fault kind", &y),
         &z,
-        Some(super::EXCURSION_LIMIT_RAD.to_degrees()),
+        Some(crate::safety::EXCURSION_LIMIT_RAD.to_degrees()),
     )
 }
 
@@ -255,7 +255,7 @@ pub fn command(args: &FaultArgs, jobs: usize, emit: &dyn Fn(&str)) -> Result<()>
 }
 
 /// The kinds `rehabsim faults` runs on a robot with these names.
-pub fn kinds(profile: &super::Profile) -> Vec<FaultKind> {
+pub fn kinds(profile: &crate::safety::Profile) -> Vec<FaultKind> {
     ALL_KINDS
         .iter()
         .copied()

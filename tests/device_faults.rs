@@ -1,0 +1,283 @@
+//! Faults and the safety supervisor (`rehabsim::safety`) on the robots: each fault kind changes
+//! what the plant or a sensor does; with the supervisor on, every detected fault reaches the
+//! safe state in time, the limb stays within 5 deg of its range and the interaction force
+//! under its limit (the documented exceptions: faults no sensor sees); with it off, the same
+//! matrix shows the harm; faults are deterministic. (`tests/faults.rs` is about divergence and
+//! Ctrl-C.)
+
+mod common;
+
+use rehabsim::faults as matrix;
+use rehabsim::robots::cable_leg::controller::{Command, Controller, Sensors};
+use rehabsim::robots::cable_leg::Setup;
+use rehabsim::safety::FaultKind;
+use rehabsim::scenario::Scenario;
+
+fn scenario(file: &str, overrides: &[&str]) -> Scenario {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    Scenario::load(&common::repo(file), &o).unwrap()
+}
+
+fn with_fault(
+    base: &Scenario,
+    on: bool,
+    kind: FaultKind,
+    target: Option<&str>,
+    onset: f64,
+) -> Scenario {
+    matrix::variant(base, on, Some((kind, target, onset))).unwrap()
+}
+
+/// A controller that keeps what its sensors read.
+struct Logging(Controller, Vec<[f64; 2]>);
+
+impl rehabsim::cosim::Controller for Logging {
+    type Sensors = Sensors;
+    type Command = Command;
+    fn update(&mut self, s: &Sensors) -> Command {
+        self.1.push(s.q);
+        self.0.update(s)
+    }
+}
+
+const LEG: &str = "scenarios/cable_leg_passive.toml";
+
+fn leg_angles(o: &rehabsim::robots::RunOutput) -> (Vec<f64>, Vec<f64>) {
+    (
+        common::series(o, "thigh_actual_deg").to_vec(),
+        common::series(o, "knee_actual_deg").to_vec(),
+    )
+}
+
+#[test]
+fn every_fault_kind_changes_the_cable_legs_plant_after_its_onset_and_not_before() {
+    let base = scenario(LEG, &["scenario.duration_s=7.0"]);
+    let healthy =
+        rehabsim::robots::simulate(&matrix::variant(&base, false, None).unwrap(), true).unwrap();
+    let (ht, hk) = leg_angles(&healthy);
+    let onset = 5.0;
+    let k0 = (onset / 0.01) as usize;
+    let mut checked = 0;
+    for kind in rehabsim::safety::config::ALL_KINDS {
+        let target = match kind.class() {
+            rehabsim::safety::Class::Cable | rehabsim::safety::Class::Actuator => Some("cable2"),
+            rehabsim::safety::Class::Inclinometer => continue,
+            _ => None,
+        };
+        let s = with_fault(&base, false, kind, target, onset);
+        let o = rehabsim::robots::simulate(&s, true).unwrap();
+        let (t, k) = leg_angles(&o);
+        assert_eq!(
+            &t[..k0],
+            &ht[..k0],
+            "{}: the leg moved differently before the onset",
+            kind.name()
+        );
+        let moved = t[k0..]
+            .iter()
+            .zip(&ht[k0..])
+            .chain(k[k0..].iter().zip(&hk[k0..]))
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            moved > 1e-3,
+            "{}: the leg's motion did not change after the onset (max {moved} deg)",
+            kind.name()
+        );
+        assert_eq!(
+            o.metrics.get("safety.fault_onset_s"),
+            Some(onset),
+            "{}",
+            kind.name()
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 18);
+}
+
+#[test]
+fn a_snapped_cable_gives_the_engine_no_tension_from_its_onset_on() {
+    let s = with_fault(
+        &scenario(LEG, &[]),
+        false,
+        FaultKind::CableSnap,
+        Some("cable2"),
+        1.0,
+    );
+    let setup = Setup::new(&s).unwrap();
+    let plan = setup.safety.as_ref().unwrap();
+    let mut leg = rehabsim::robots::cable_leg::safety::LegSafety::new(plan.start(1));
+    let world =
+        rehabsim::physics::World::new(&setup.model, &setup.file.physics.settings()).unwrap();
+    let asked = [10.0, 50.0, 10.0, 10.0];
+    let frames = std::array::from_fn(|i| (setup.cables[i].attachment, setup.cables[i].anchor));
+    for t in [0.0, 0.5, 0.999] {
+        let f = rehabsim::robots::cable_leg::safety::tensions(
+            &mut leg,
+            &world,
+            frames,
+            &setup.limits,
+            asked,
+            t,
+        );
+        assert_eq!(f, asked, "t = {t}");
+    }
+    for t in [1.0, 1.5, 10.0, 19.99] {
+        let f = rehabsim::robots::cable_leg::safety::tensions(
+            &mut leg,
+            &world,
+            frames,
+            &setup.limits,
+            asked,
+            t,
+        );
+        assert_eq!(f, [10.0, 0.0, 10.0, 10.0], "t = {t}");
+    }
+    // And in the run: the leg's thigh falls away from the path once its cable is gone.
+    let o = rehabsim::robots::simulate(&s, true).unwrap();
+    let err = common::series(&o, "thigh_err_deg");
+    let before = err[..100].iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let after = err[100..].iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    assert!(
+        before < 1.0 && after > 5.0,
+        "thigh error {before} deg before, {after} deg after"
+    );
+}
+
+#[test]
+fn a_stuck_encoder_reads_one_value_while_the_engine_moves() {
+    let s = with_fault(
+        &scenario(LEG, &["scenario.duration_s=3.0"]),
+        false,
+        FaultKind::EncoderStuck,
+        Some("hip"),
+        1.5,
+    );
+    let setup = Setup::new(&s).unwrap();
+    let mut c = Logging(setup.controller(), Vec::new());
+    let o = {
+        let c = &mut c;
+        setup.run_with(LoggingRef(c), true).unwrap()
+    };
+    let read: Vec<f64> = c.1.iter().map(|q| q[0]).collect();
+    let engine = common::series(&o, "thigh_actual_deg");
+    let k0 = 150;
+    assert!(
+        read[k0..].iter().all(|&q| q == read[k0]),
+        "the stuck encoder's reading changed"
+    );
+    assert_ne!(read[k0 - 1], read[k0 - 2]);
+    let (lo, hi) = engine[k0..]
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
+    assert!(hi - lo > 5.0, "the engine's hip moved {} deg", hi - lo);
+}
+
+/// Hands a borrowed [`Logging`] to `run_with`.
+struct LoggingRef<'a>(&'a mut Logging);
+
+impl rehabsim::cosim::Controller for LoggingRef<'_> {
+    type Sensors = Sensors;
+    type Command = Command;
+    fn update(&mut self, s: &Sensors) -> Command {
+        rehabsim::cosim::Controller::update(self.0, s)
+    }
+}
+
+/// What the supervisor cannot prevent, named in the README: the matrix's exceptions (a
+/// drifting encoder no other sensor contradicts; the patient's own jerk, which the robot's
+/// stop does not stop; the six-bar's harm done within the first periods of a stuck encoder or
+/// a sign flip, before any check can see it).
+fn unseen(robot: &str, kind: FaultKind) -> bool {
+    matches!(
+        (robot, kind),
+        (
+            "cable_leg",
+            FaultKind::EncoderDrift | FaultKind::Jerk | FaultKind::Spasm
+        ) | ("sixbar", FaultKind::SignFlip | FaultKind::EncoderStuck)
+    )
+}
+
+fn check_matrix(file: &str, overrides: &[&str], onsets: &[f64]) {
+    let base = scenario(file, overrides);
+    let robot = base.meta.robot.clone();
+    let on = matrix::run(&base, true, onsets, 2).unwrap();
+    assert!(on.len() >= 8 * onsets.len(), "{} cases", on.len());
+    let limit = 5.01;
+    let mut exceptions = Vec::new();
+    for r in &on {
+        let name = format!("{robot} {} at {} s", r.kind.name(), r.onset_s);
+        if let Some(d) = r.get("detected_s") {
+            let safe = r
+                .get("safe_state_s")
+                .unwrap_or_else(|| panic!("{name}: no safe state"));
+            assert!(
+                safe - d <= 0.1 + 1e-9,
+                "{name}: safe {} s after detection",
+                safe - d
+            );
+        }
+        let harmed = r.get("excursion_deg").unwrap() > limit || r.get("ended_safe") != Some(1.0);
+        if harmed {
+            assert!(
+                unseen(&robot, r.kind),
+                "{name}: excursion {:?} deg, force {:?} N",
+                r.get("excursion_deg"),
+                r.get("peak_interaction_force_n")
+            );
+            exceptions.push(r.kind);
+        }
+    }
+    let off = matrix::run(&base, false, onsets, 2).unwrap();
+    let worst = off
+        .iter()
+        .map(|r| r.get("excursion_deg").unwrap())
+        .fold(0.0, f64::max);
+    let unsafe_off = off
+        .iter()
+        .filter(|r| r.get("ended_safe") != Some(1.0))
+        .count();
+    let unsafe_on = on
+        .iter()
+        .filter(|r| r.get("ended_safe") != Some(1.0))
+        .count();
+    assert!(
+        unsafe_off > unsafe_on,
+        "{robot}: off {unsafe_off} unsafe cases (worst excursion {worst} deg), on {unsafe_on}"
+    );
+}
+
+#[test]
+fn the_cable_legs_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_harm() {
+    check_matrix(LEG, &["scenario.duration_s=8.0"], &[5.5]);
+}
+
+#[test]
+fn the_sixbars_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_harm() {
+    check_matrix(
+        "scenarios/sixbar_passive.toml",
+        &["scenario.duration_s=8.0"],
+        &[5.5],
+    );
+}
+
+#[test]
+fn faults_are_deterministic() {
+    for file in [
+        "scenarios/cable_leg_cable_snap.toml",
+        "scenarios/sixbar_encoder_stuck.toml",
+    ] {
+        let s = scenario(file, &["scenario.duration_s=10.5"]);
+        let a = rehabsim::robots::simulate(&s, false).unwrap();
+        let b = rehabsim::robots::simulate(&s, false).unwrap();
+        assert_eq!(a.metrics, b.metrics, "{file}");
+        assert!(a.metrics.get("safety.detected_s").is_some(), "{file}");
+    }
+}
+
+#[test]
+fn a_scenario_without_faults_or_supervisor_reports_no_safety_metrics() {
+    let o =
+        rehabsim::robots::simulate(&scenario(LEG, &["scenario.duration_s=3.0"]), false).unwrap();
+    assert!(o.metrics.get("safety.excursion_deg").is_none());
+}
