@@ -48,6 +48,7 @@ pub mod model;
 pub mod patient;
 pub mod recording;
 pub mod run;
+pub mod safety;
 pub mod setup;
 pub mod synthesis;
 pub mod training;
@@ -89,7 +90,12 @@ impl Prepared for Setup {
         if self.has_patient() {
             names.extend(patient::METRICS.iter().map(|k| k.to_string()));
         }
+        names.extend(crate::safety::metric_names(self.safety.as_ref()));
         names
+    }
+
+    fn safety(&self) -> Option<&crate::safety::Plan> {
+        self.safety.as_ref()
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -22,6 +22,7 @@ use super::metrics::{Accumulator, Instant};
 use super::model::Linkage;
 use super::patient::{Body, Figures, Instant as PatientInstant};
 use super::recording::{HumanSample, Recorder, Sample};
+use super::safety::CrankSafety;
 use super::setup::Setup;
 use super::urdf::SIDE_SUFFIXES;
 use crate::cosim::noise::{stream, Gaussian};
@@ -246,6 +247,8 @@ struct SixbarPlant<'a> {
     rows: Option<Vec<TrainingRow>>,
     /// What the run measures of its patient, with a `[patient]`.
     patient: Option<Figures>,
+    /// Faults and the supervisor (`[[fault]]`, `[supervisor]`), if the scenario has either.
+    safety: Option<CrankSafety>,
 }
 
 impl SixbarPlant<'_> {
@@ -416,12 +419,20 @@ impl Plant for SixbarPlant<'_> {
             }
         }
         let truth = (self.oracle && self.sides[0].human.is_some()).then(|| self.truth_nm());
-        Sensors {
+        let sensors = Sensors {
             t_s: at.t_s,
             crank_rad: (q / step).round() * step,
             load_cells_n,
             true_human_torque_nm: truth,
-        }
+        };
+        self.safety.as_mut().map_or(sensors, |s| s.sensed(sensors))
+    }
+
+    fn timing(&mut self, state: &JointState, at: ControlInstant) -> cosim::Timing {
+        let joints = self.sides[0].human.as_ref().map(|h| h.human.joints);
+        let f = self.sides[0].fraction(state.q[self.crank]).rem_euclid(1.0);
+        let on = |s: &mut CrankSafety| s.control_instant(at.t_s, f, joints, state);
+        self.safety.as_mut().map_or(cosim::Timing::OnTime, on)
     }
 
     fn commanded(
@@ -431,10 +442,13 @@ impl Plant for SixbarPlant<'_> {
         at: ControlInstant,
         sensors: &Sensors,
         cmd: &Command,
-        trace: Option<&mut Trace>,
+        mut trace: Option<&mut Trace>,
     ) -> Result<Flow> {
         let peak = self.setup.file.motor.peak_torque_nm;
         self.applied_nm = cmd.torque_nm.clamp(-peak, peak);
+        if let Some(s) = self.safety.as_mut() {
+            s.supervise(sensors, cmd, self.sides.len(), trace.as_deref_mut());
+        }
         let q = state.q[self.crank];
         let measured: Vec<Measured> = self
             .sides
@@ -460,9 +474,24 @@ impl Plant for SixbarPlant<'_> {
         _step: u64,
         t_s: f64,
     ) {
-        world.apply_joint_effort(self.crank, self.applied_nm);
+        let (u, w, peak) = (
+            self.applied_nm,
+            state.qd[self.crank],
+            self.setup.file.motor.peak_torque_nm,
+        );
+        let torque = self
+            .safety
+            .as_mut()
+            .map_or(u, |s| s.torque(u, w, peak, t_s));
+        world.apply_joint_effort(self.crank, torque);
         for side in &mut self.sides {
             side.actuate(world, state, self.crank, t_s);
+        }
+        if let Some(s) = self.safety.as_mut() {
+            let sides = self.sides.iter().filter_map(|d| d.human.as_ref());
+            let forces: Vec<f64> = sides.flat_map(|h| h.forces).collect();
+            let joints = self.sides[0].human.as_ref().map(|h| h.human.joints);
+            s.after_actuate(world, state, joints, &forces, torque, t_s);
         }
     }
 
@@ -601,6 +630,8 @@ impl Setup {
             patient: self
                 .has_patient()
                 .then(|| Figures::new(f.metrics.skip_cycles)),
+            safety: (self.safety.as_ref())
+                .map(|p| CrankSafety::new(p.start(f.scenario.seed), self)),
         };
         let mut controller = Controller::new(
             &f.controller,
@@ -625,6 +656,9 @@ impl Setup {
         };
         if let Some(p) = &plant.patient {
             metrics.0.extend(p.finish().0);
+        }
+        if let Some(s) = plant.safety.as_ref() {
+            s.safety.finish(&mut metrics);
         }
         Ok((
             RunOutput {
