@@ -50,6 +50,7 @@ pub mod recording;
 pub mod run;
 pub mod safety;
 pub mod setup;
+mod side;
 pub mod synthesis;
 pub mod training;
 pub mod urdf;
