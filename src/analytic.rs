@@ -4,6 +4,12 @@
 //! coordinates: the cable leg's 2-DOF `M(θ)θ̈ + C θ̇ + Kθ + g = B f + τ`, a 1-DOF limb driven by
 //! cable forces, or a 1-DOF closed-loop linkage `I(θ)θ̈ + ½ I′(θ) θ̇² + ∂V/∂θ = T` (mass matrix
 //! `[I(θ)]`, Coriolis `[½ I′(θ) θ̇²]`, gravity `[∂V/∂θ]`).
+//!
+//! [`tree`] is the generic model of any planar tree read from its URDF (Featherstone's CRBA and
+//! RNEA), [`loops`] its projection onto independent coordinates for a closed linkage.
+
+pub mod loops;
+pub mod tree;
 
 use nalgebra::{DMatrix, DVector};
 
