@@ -47,6 +47,9 @@ pub enum Command {
     /// Train the six-bar's human-torque estimator (4-32-1, Eqs. 10-12) on data the simulation
     /// generates; write its weights and a training report.
     TrainEstimator(crate::robots::sixbar::training::TrainArgs),
+    /// Write a commented starting device (a URDF and a scenario for robot `device`) that runs
+    /// as written.
+    NewDevice(crate::robots::device::template::NewDeviceArgs),
 }
 
 /// Arguments of `compare`.
@@ -174,6 +177,7 @@ pub fn main() -> ExitCode {
         Command::CohortMerge(args) => crate::cohort::command::merge(&args, &emit),
         Command::SynthSixbar(args) => crate::robots::sixbar::command::synth(&args),
         Command::TrainEstimator(args) => crate::robots::sixbar::training::command(&args),
+        Command::NewDevice(args) => crate::robots::device::template::command(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,7 @@
 //! tissue, spasticity, rigidity, weakness, effort and fatigue ([`patient`]).
 
 pub mod anthropometry;
+pub mod arm;
 pub mod leg;
 pub mod limb;
 pub mod patient;

@@ -8,6 +8,7 @@
 //! Adding a robot is one new folder and one line in [`REGISTRY`].
 
 pub mod cable_leg;
+pub mod device;
 pub mod romres;
 pub mod sixbar;
 pub mod stretch_test;
@@ -189,6 +190,7 @@ pub fn published(reference: &std::collections::BTreeMap<String, f64>) -> Vec<(St
 /// Every robot this build knows: one line per robot.
 pub static REGISTRY: &[&dyn Robot] = &[
     &cable_leg::ROBOT,
+    &device::ROBOT,
     &romres::ROBOT,
     &sixbar::ROBOT,
     &stretch_test::ROBOT,
