@@ -77,9 +77,9 @@ urdf = "my_device.urdf"
 
 [controller]
 kind = "joint_impedance"     # joint_impedance, task_impedance, admittance, assist_as_needed
-period_s = 0.002
-stiffness = 400.0            # N m/rad
-damping = 30.0               # N m s/rad
+period_s = 0.001
+stiffness = 100.0            # N m/rad
+damping = 2.0                # N m s/rad (D T / I well below 2: a discrete loop stays stable)
 gravity_compensation = true
 inverse_dynamics = true      # adds the model's M qdd_d + C
 model_error = 0.0            # relative error of the controller's masses

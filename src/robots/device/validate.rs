@@ -33,7 +33,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
         }
     }
     let g = [0.0, -setup.file.physics.gravity_mps2];
-    let (q0, _) =
+    let (q0, qd0) =
         crate::cosim::initial::joint_state(&model, &v.initial, scenario, "validate.initial", &[])?;
     let n = model.ndofs();
     let substeps = v.reference_substeps.unwrap_or(10);
@@ -49,7 +49,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             analytic: &tree,
             physics: setup.file.physics.settings(),
             q0: q0.clone(),
-            qd0: vec![0.0; n],
+            qd0: qd0.clone(),
             duration_s: scenario.meta.duration_s,
             reference_substeps: substeps,
             conservative: !v.passive,
@@ -71,7 +71,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
         full: &full,
         physics: setup.file.physics.settings(),
         q0: u0,
-        qd0: vec![0.0; joints.len()],
+        qd0: joints.iter().map(|&j| qd0[j]).collect(),
         duration_s: scenario.meta.duration_s,
         sample_period_s: setup.file.physics.dt_s,
         reference_substeps: substeps,

@@ -1,0 +1,66 @@
+//! The device robot: a device from its URDF and scenario alone.
+
+use rehabsim::scenario::Scenario;
+use std::path::Path;
+
+fn repo(p: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+#[test]
+fn the_five_bar_trainer_reaches_centre_out_within_5_mm_with_its_loop_closed() {
+    let s = Scenario::load(&repo("scenarios/device_reaching_passive.toml"), &[]).unwrap();
+    let o = rehabsim::robots::simulate(&s, false).unwrap();
+    assert!(o.incomplete.is_none());
+    let path = o.metrics.get("path_error_rms_mm").unwrap();
+    assert!(path <= 5.0, "path error RMS {path} mm");
+    let gap = o.metrics.get("loop_gap_max_mm").unwrap();
+    assert!(gap <= 0.05, "loop gap {gap} mm");
+    assert_eq!(o.metrics.get("movements"), Some(16.0));
+    // Minimum-jerk peak speed 1.875 d / T = 0.2625 m/s for 14 cm in 1 s.
+    let v = o.metrics.get("peak_speed_mps").unwrap();
+    assert!((v - 0.2625).abs() < 0.02, "peak speed {v}");
+    assert!(o.metrics.get("interaction_force_rms_n").unwrap() > 0.1);
+}
+
+#[test]
+fn no_source_file_names_the_trainer() {
+    let mut stack = vec![repo("src")];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let t = std::fs::read_to_string(&p).unwrap().to_lowercase();
+                for name in ["planar_trainer", "five-bar", "five_bar", "fivebar"] {
+                    assert!(!t.contains(name), "{} names {name}", p.display());
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn new_device_writes_files_that_run_and_validate_as_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let [_, scenario] = rehabsim::robots::device::template::write(dir.path()).unwrap();
+    let s = Scenario::load(&scenario, &[]).unwrap();
+    let o = rehabsim::robots::simulate(&s, false).unwrap();
+    assert!(o.incomplete.is_none());
+    for k in ["rms_err_shoulder_deg", "rms_err_elbow_deg"] {
+        let e = o.metrics.get(k).unwrap();
+        assert!(e < 1.0, "{k} = {e}");
+    }
+    assert_eq!(o.metrics.get("saturated_fraction"), Some(0.0));
+    let (report, _) = rehabsim::robots::validate(&s).unwrap();
+    assert!(
+        report.max_abs_diff.iter().all(|d| *d < 0.2),
+        "{:?}",
+        report.max_abs_diff
+    );
+    let (_, order) = report.convergence.clone().unwrap();
+    assert!((0.9..1.1).contains(&order), "order {order}");
+    // It refuses to overwrite.
+    assert!(rehabsim::robots::device::template::write(dir.path()).is_err());
+}
