@@ -318,9 +318,9 @@ pub fn distribute(b: &DMatrix<f64>, tau: &DVector<f64>, lo: &[f64], hi: &[f64]) 
     loop {
         let free: Vec<usize> = (0..m).filter(|&i| fixed[i].is_none()).collect();
         let mut rhs = tau.clone();
-        for i in 0..m {
-            if let Some(f) = fixed[i] {
-                rhs -= b.column(i) * f;
+        for (i, f) in fixed.iter().enumerate() {
+            if let Some(f) = f {
+                rhs -= b.column(i) * *f;
             }
         }
         let mut f: Vec<f64> = (0..m)

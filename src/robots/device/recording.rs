@@ -18,11 +18,14 @@ pub struct Ids {
     /// The device's bodies: one strip per body.
     pub body: TrackId,
     /// The segments drawn: (from point, to point) as (link, point in link).
-    pub segments: Vec<((usize, [f64; 2]), (usize, [f64; 2]))>,
+    pub segments: Vec<Segment>,
 }
 
+/// A segment drawn: from a point to a point, each (link, point in the link's frame, m).
+pub type Segment = ((usize, [f64; 2]), (usize, [f64; 2]));
+
 /// Segments to draw: each moving joint to its child's joints, frames and loop pins.
-pub fn segments(setup: &Setup) -> Vec<((usize, [f64; 2]), (usize, [f64; 2]))> {
+pub fn segments(setup: &Setup) -> Vec<Segment> {
     let m = &setup.model;
     let mut out = Vec::new();
     for j in &m.joints {

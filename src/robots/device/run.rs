@@ -276,9 +276,9 @@ impl Plant for DevicePlant<'_> {
                 };
                 (c.noise, w)
             });
-            for k in 0..2 {
-                let read = self.noise.add(f[k], sd);
-                self.brace_reading[k] += w * (read - self.brace_reading[k]);
+            for (r, fk) in self.brace_reading.iter_mut().zip(f) {
+                let read = self.noise.add(fk, sd);
+                *r += w * (read - *r);
             }
         }
     }

@@ -157,9 +157,10 @@ impl Trajectory {
                     d.x.clone_from(&x[k.min(t.len() - 1)]);
                 } else {
                     let f = (t_s - t[k - 1]) / (t[k] - t[k - 1]);
-                    for i in 0..n {
-                        d.x[i] = x[k - 1][i] + f * (x[k][i] - x[k - 1][i]);
-                        d.xd[i] = (x[k][i] - x[k - 1][i]) / (t[k] - t[k - 1]);
+                    let h = t[k] - t[k - 1];
+                    for (i, (a, b)) in x[k - 1].iter().zip(&x[k]).enumerate() {
+                        d.x[i] = a + f * (b - a);
+                        d.xd[i] = (b - a) / h;
                     }
                 }
             }
@@ -230,8 +231,8 @@ impl Trajectory {
         let steps = 2000;
         for k in 0..=steps {
             let d = self.at(until_s * k as f64 / steps as f64);
-            for i in 0..n {
-                r[i] = [r[i][0].min(d.x[i]), r[i][1].max(d.x[i])];
+            for (ri, &x) in r.iter_mut().zip(&d.x) {
+                *ri = [ri[0].min(x), ri[1].max(x)];
             }
         }
         r
