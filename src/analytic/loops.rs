@@ -12,25 +12,44 @@
 //!
 //! `Gᵀ H G ü + Gᵀ (C + H γ) + Gᵀ g = Gᵀ τ`,
 //!
-//! d'Alembert's principle in the independent coordinates. Newton starts every solve from the
-//! same assembled pose (the reference), so it follows one assembly branch for motions that do
-//! not pass a singular pose, and is deterministic.
+//! d'Alembert's principle in the independent coordinates. Newton starts each solve from the
+//! last pose it assembled (the reference at first, and again after a failed solve or a
+//! clone), so it follows the assembly branch continuously along a motion (from one fixed
+//! start, a long motion's solve falls into the other branch or fails); the same sequence of
+//! calls gives the same poses, bit for bit.
 
 use super::tree::TreeModel;
 use super::{AnalyticModel, PrintedEntry};
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
+use std::sync::Mutex;
 
 /// Newton's tolerance on the loop gaps, m.
 pub const ASSEMBLY_TOLERANCE_M: f64 = 1e-12;
 
 /// A tree with loop constraints in independent coordinates.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct Projection {
     tree: TreeModel,
     independent: Vec<usize>,
     dependent: Vec<usize>,
     reference: Vec<f64>,
+    /// The last pose assembled: the next solve's start.
+    last: Mutex<Vec<f64>>,
+}
+
+impl Clone for Projection {
+    /// A clone starts its solves from the reference again (so that a run's poses do not
+    /// depend on what another run solved before).
+    fn clone(&self) -> Self {
+        Projection {
+            tree: self.tree.clone(),
+            independent: self.independent.clone(),
+            dependent: self.dependent.clone(),
+            reference: self.reference.clone(),
+            last: Mutex::new(self.reference.clone()),
+        }
+    }
 }
 
 impl Projection {
@@ -67,10 +86,12 @@ impl Projection {
             independent,
             dependent,
             reference: Vec::new(),
+            last: Mutex::new(reference.clone()),
         };
         let u: Vec<f64> = p.independent.iter().map(|&i| reference[i]).collect();
         p.reference = reference;
         p.reference = p.assemble(&u)?;
+        p.restart();
         Ok(p)
     }
 
@@ -118,9 +139,31 @@ impl Projection {
         DMatrix::from_fn(m.nrows(), cols.len(), |r, c| m[(r, cols[c])])
     }
 
-    /// Every joint's coordinate with the independent ones at `u`: Newton from the reference.
+    /// The next solve starts from the reference again.
+    pub fn restart(&self) {
+        if let Ok(mut last) = self.last.lock() {
+            last.clone_from(&self.reference);
+        }
+    }
+
+    /// Every joint's coordinate with the independent ones at `u`: Newton from the last pose
+    /// assembled (or the reference), the pose kept for the next solve.
     pub fn assemble(&self, u: &[f64]) -> Result<Vec<f64>> {
-        let mut q = self.reference.clone();
+        let start = match self.last.lock() {
+            Ok(last) => last.clone(),
+            Err(_) => self.reference.clone(),
+        };
+        let solved = self.assemble_from(start, u);
+        if let Ok(mut last) = self.last.lock() {
+            match &solved {
+                Ok(q) => last.clone_from(q),
+                Err(_) => last.clone_from(&self.reference),
+            }
+        }
+        solved
+    }
+
+    fn assemble_from(&self, mut q: Vec<f64>, u: &[f64]) -> Result<Vec<f64>> {
         for (k, &i) in self.independent.iter().enumerate() {
             q[i] = u[k];
         }

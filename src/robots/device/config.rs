@@ -172,4 +172,8 @@ pub struct ValidateSection {
     /// RK4 substeps per physics step (default 10).
     #[serde(default)]
     pub reference_substeps: Option<usize>,
+    /// How long the swing lasts, s (default: `[scenario] duration_s`). A free closed linkage
+    /// that reaches a singular pose leaves the projected model's domain there.
+    #[serde(default)]
+    pub duration_s: Option<f64>,
 }

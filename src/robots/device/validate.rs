@@ -36,6 +36,13 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
     let (q0, qd0) =
         crate::cosim::initial::joint_state(&model, &v.initial, scenario, "validate.initial", &[])?;
     let n = model.ndofs();
+    let duration_s = match v.duration_s {
+        Some(d) => {
+            scenario.check_range("validate.duration_s", d, 1e-3..1e4, "a duration > 0, s")?;
+            d
+        }
+        None => scenario.meta.duration_s,
+    };
     let substeps = v.reference_substeps.unwrap_or(10);
     let tree = TreeModel::new(&model, g);
     if model.loops.is_empty() {
@@ -50,7 +57,7 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
             physics: setup.file.physics.settings(),
             q0: q0.clone(),
             qd0: qd0.clone(),
-            duration_s: scenario.meta.duration_s,
+            duration_s,
             reference_substeps: substeps,
             conservative: !v.passive,
             analytic_input: &none,
@@ -72,16 +79,17 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
         physics: setup.file.physics.settings(),
         q0: u0,
         qd0: joints.iter().map(|&j| qd0[j]).collect(),
-        duration_s: scenario.meta.duration_s,
+        duration_s,
         sample_period_s: setup.file.physics.dt_s,
         reference_substeps: substeps,
     };
     let k = joints.len();
     let c = compare_reduced(&exp, Drive::Open(&|_| vec![0.0; k]), true)?;
-    let notes = vec![(
+    let mut notes = vec![(
         "identification".into(),
         "not run: a constrained tree has no joint-space mass matrix to identify; the trajectories compare the projected model joint by joint".into(),
     )];
+    notes.extend(loop_notes(&p, &c.physics, &c.analytic));
     let id = Identification {
         mass_matrix_max_rel_error: f64::NAN,
         gravity_max_rel_error: f64::NAN,
@@ -98,4 +106,42 @@ pub fn run(scenario: &Scenario) -> Result<(Report, PlanarModel)> {
         ),
         model,
     ))
+}
+
+/// The engine's loop gaps over the swing, and where the reference left the projected model's
+/// domain (a singular pose: the dependent joints' constraint Jacobian loses rank) if it did.
+fn loop_notes(
+    p: &Projection,
+    engine: &crate::validate::Trajectory,
+    reference: &crate::validate::Trajectory,
+) -> Vec<(String, String)> {
+    let gap_mm = engine
+        .q
+        .iter()
+        .map(|q| {
+            let phi = p.constraint(q);
+            (0..phi.len() / 2)
+                .map(|i| phi[2 * i].hypot(phi[2 * i + 1]))
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max)
+        * 1e3;
+    let mut notes = vec![(
+        "loop gaps".into(),
+        format!("engine's largest loop gap over the swing: {gap_mm:.5} mm"),
+    )];
+    let lost = reference
+        .t
+        .iter()
+        .zip(&reference.q)
+        .find(|(_, q)| q.iter().any(|x| !x.is_finite()));
+    if let Some((t, _)) = lost {
+        notes.push((
+            "domain".into(),
+            format!(
+                "the projected model has no solution from t = {t:.3} s: the free linkage reached a singular pose (the loops' Jacobian in the dependent joints loses rank), where motor angles no longer determine the linkage; shorten [validate] duration_s"
+            ),
+        ));
+    }
+    notes
 }
