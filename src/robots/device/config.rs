@@ -78,7 +78,8 @@ pub struct ControllerSection {
     /// Assist-as-needed: learning gain g, N per m of error, per movement.
     #[serde(default)]
     pub learning_gain_n_per_m: f64,
-    /// Cables: how the joint forces become tensions: `minimum_norm` (default) or `minimum_sum`.
+    /// Cables: how the joint forces become tensions: `minimum_norm` (default: the least-norm
+    /// excess over each cable's f_min) or `closed_form` (Pott's, about the middle of the range).
     #[serde(default)]
     pub distribution: Option<String>,
 }

@@ -4,7 +4,7 @@
 //! onto the actuated joints when the device has loops), never the engine.
 //!
 //! - `joint_impedance`: `τ = K (q_d − q) + D (q̇_d − q̇) + ĝ(q)` on the controlled joints, with
-//!   `M̂ q̈_d + Ĉ` added when `inverse_dynamics`.
+//!   `M̂ q̈_d + Ĉ` and the URDF's springs and damping added when `inverse_dynamics`.
 //! - `task_impedance`: `τ = Jᵀ (K (x_d − x) + D (ẋ_d − ẋ)) + ĝ(q)` at a frame, J the frame's
 //!   planar Jacobian in the actuated coordinates (`J G` through the loops).
 //! - `admittance`: the measured interaction force `F_h` (a load cell on the brace) drives a
@@ -15,10 +15,12 @@
 //!   (50 phase bins, in the movement's along/across frame so that every centre-out
 //!   movement teaches the next), on top of a task impedance.
 //!
-//! Cables: the joint forces become tensions by Pott's closed-form tension distribution
-//! (`f = f_m + B⁺ (τ − B f_m)`, `f_m` the middle of each cable's range, B the moment arms; a
-//! cable that leaves its range is fixed at its bound and the rest re-solved), which needs at
-//! least one cable more than the joints they drive.
+//! Cables: the joint forces become tensions by a closed-form tension distribution
+//! `f = f_r + B⁺ (τ − B f_r)` (B the moment arms; a cable that leaves its range is fixed at its
+//! bound and the rest re-solved), which needs at least one cable more than the joints they
+//! drive: `closed_form` is Pott's, `f_r` the middle of each cable's range (stiff, high
+//! tensions); `minimum_norm` takes `f_r = f_min`, the least-norm excess over the least tensions
+//! (low tensions, nearest the dedicated cable leg's).
 
 use super::hardware::Cable;
 use super::trajectory::{Movement, Trajectory};
@@ -166,6 +168,27 @@ pub struct DeviceController {
     pub gravity_compensation: bool,
     /// The control period, s.
     pub period_s: f64,
+    /// The cables' reference tensions `f_r` of the distribution, N.
+    pub reference_tension: Vec<f64>,
+}
+
+/// How joint forces become cable tensions (`[controller] distribution`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Distribution {
+    /// `f_r` at the middle of each cable's range (Pott's closed form).
+    ClosedForm,
+    /// `f_r = f_min`.
+    MinimumNorm,
+}
+
+impl Distribution {
+    /// The reference tension of a cable with range `[lo, hi]`, N.
+    pub fn reference(self, lo: f64, hi: f64) -> f64 {
+        match self {
+            Distribution::ClosedForm => 0.5 * (lo + hi),
+            Distribution::MinimumNorm => lo,
+        }
+    }
 }
 
 impl DeviceController {
@@ -215,14 +238,18 @@ impl DeviceController {
         if inverse_dynamics {
             let u: Vec<f64> = out.iter().map(|&j| s.q[j]).collect();
             let ud: Vec<f64> = out.iter().map(|&j| s.qd[j]).collect();
-            let (m, v) = match &self.projection {
+            let (m, v, passive) = match &self.projection {
                 Some(p) => {
                     let r = p.reduced(&u, &ud);
-                    (r.mass, r.velocity)
+                    (r.mass, r.velocity, r.passive)
                 }
-                None => (self.model.crba(&u), self.model.coriolis(&u, &ud)),
+                None => (
+                    self.model.crba(&u),
+                    self.model.coriolis(&u, &ud),
+                    self.model.passive(&u, &ud),
+                ),
             };
-            tau += m * DVector::from_column_slice(&qdd) + v;
+            tau += m * DVector::from_column_slice(&qdd) + v + passive;
         }
         tau
     }
@@ -310,38 +337,109 @@ impl DeviceController {
     }
 }
 
-/// Pott's closed-form tension distribution with bounds: `f = f_m + B⁺ (τ − B f_m)` over the
-/// free cables, a cable outside `[lo, hi]` fixed at its bound and the rest solved again.
-pub fn distribute(b: &DMatrix<f64>, tau: &DVector<f64>, lo: &[f64], hi: &[f64]) -> Vec<f64> {
+/// The closed-form tension distribution with bounds: `f = f_r + B⁺ (τ − B f_r)` over the free
+/// cables (`f_r` the reference tensions), a cable outside `[lo, hi]` fixed at its bound (the
+/// worst first) and the rest solved again. Where that misses `τ` although tensions in range
+/// can give it (fixing a cable early can be wrong), every assignment of the cables to
+/// {lower bound, upper bound, free} is tried and the one nearest `f_r` that gives `τ` kept
+/// (3^m solves, for up to 8 cables). So `B f = τ` wherever the bounds allow; the bounds hold
+/// always.
+pub fn distribute(
+    b: &DMatrix<f64>,
+    tau: &DVector<f64>,
+    lo: &[f64],
+    hi: &[f64],
+    reference: &[f64],
+) -> Vec<f64> {
+    let first = greedy(b, tau, lo, hi, reference);
+    let tol = 1e-9 * (1.0 + tau.amax());
+    let misses = |f: &[f64]| (b * DVector::from_column_slice(f) - tau).amax() > tol;
+    let m = b.ncols();
+    if !misses(&first) || m > 8 {
+        return first;
+    }
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    for code in 0..3usize.pow(m as u32) {
+        let mut fixed = vec![None; m];
+        let mut c = code;
+        for (i, slot) in fixed.iter_mut().enumerate() {
+            *slot = match c % 3 {
+                0 => None,
+                1 => Some(lo[i]),
+                _ => Some(hi[i]),
+            };
+            c /= 3;
+        }
+        let f = solve_free(b, tau, &fixed, reference);
+        let inside = f
+            .iter()
+            .enumerate()
+            .all(|(i, &x)| x >= lo[i] - 1e-12 && x <= hi[i] + 1e-12);
+        if !inside || misses(&f) {
+            continue;
+        }
+        let d: f64 = f.iter().zip(reference).map(|(x, r)| (x - r).powi(2)).sum();
+        if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+            best = Some((d, f));
+        }
+    }
+    best.map_or(first, |(_, f)| {
+        f.iter()
+            .enumerate()
+            .map(|(i, x)| x.clamp(lo[i], hi[i]))
+            .collect()
+    })
+}
+
+/// `f_r + B⁺ (τ − B f_r)` over the cables not `fixed`, the fixed ones at their values.
+fn solve_free(
+    b: &DMatrix<f64>,
+    tau: &DVector<f64>,
+    fixed: &[Option<f64>],
+    reference: &[f64],
+) -> Vec<f64> {
+    let m = b.ncols();
+    let free: Vec<usize> = (0..m).filter(|&i| fixed[i].is_none()).collect();
+    let mut rhs = tau.clone();
+    for (i, f) in fixed.iter().enumerate() {
+        if let Some(f) = f {
+            rhs -= b.column(i) * *f;
+        }
+    }
+    let mut f: Vec<f64> = (0..m).map(|i| fixed[i].unwrap_or(reference[i])).collect();
+    if free.is_empty() {
+        return f;
+    }
+    let bf = DMatrix::from_fn(b.nrows(), free.len(), |r, c| b[(r, free[c])]);
+    let fm = DVector::from_iterator(free.len(), free.iter().map(|&i| f[i]));
+    let pinv = bf
+        .clone()
+        .pseudo_inverse(1e-12)
+        .unwrap_or_else(|_| DMatrix::zeros(free.len(), b.nrows()));
+    let sol = &fm + pinv * (rhs - &bf * &fm);
+    for (k, &i) in free.iter().enumerate() {
+        f[i] = sol[k];
+    }
+    f
+}
+
+/// The closed form with the worst cable out of range fixed at its bound, until none is.
+fn greedy(
+    b: &DMatrix<f64>,
+    tau: &DVector<f64>,
+    lo: &[f64],
+    hi: &[f64],
+    reference: &[f64],
+) -> Vec<f64> {
     let m = b.ncols();
     let mut fixed: Vec<Option<f64>> = vec![None; m];
     loop {
-        let free: Vec<usize> = (0..m).filter(|&i| fixed[i].is_none()).collect();
-        let mut rhs = tau.clone();
-        for (i, f) in fixed.iter().enumerate() {
-            if let Some(f) = f {
-                rhs -= b.column(i) * *f;
-            }
-        }
-        let mut f: Vec<f64> = (0..m)
-            .map(|i| fixed[i].unwrap_or(0.5 * (lo[i] + hi[i])))
-            .collect();
-        if free.is_empty() {
-            return f;
-        }
-        let bf = DMatrix::from_fn(b.nrows(), free.len(), |r, c| b[(r, free[c])]);
-        let fm = DVector::from_iterator(free.len(), free.iter().map(|&i| f[i]));
-        let pinv = bf
-            .clone()
-            .pseudo_inverse(1e-12)
-            .unwrap_or_else(|_| DMatrix::zeros(free.len(), b.nrows()));
-        let sol = &fm + pinv * (rhs - &bf * &fm);
+        let f = solve_free(b, tau, &fixed, reference);
         let mut worst: Option<(usize, f64, f64)> = None;
-        for (k, &i) in free.iter().enumerate() {
-            f[i] = sol[k];
-            let over = (lo[i] - sol[k]).max(sol[k] - hi[i]);
+        for i in (0..m).filter(|&i| fixed[i].is_none()) {
+            let over = (lo[i] - f[i]).max(f[i] - hi[i]);
             if over > 1e-12 && worst.is_none_or(|w| over > w.2) {
-                worst = Some((i, sol[k].clamp(lo[i], hi[i]), over));
+                worst = Some((i, f[i].clamp(lo[i], hi[i]), over));
             }
         }
         match worst {
@@ -387,7 +485,7 @@ impl Controller for DeviceController {
             }
             let lo: Vec<f64> = self.cables.iter().map(|c| c.f_min).collect();
             let hi: Vec<f64> = self.cables.iter().map(|c| c.f_max).collect();
-            distribute(&b, &rest, &lo, &hi)
+            distribute(&b, &rest, &lo, &hi, &self.reference_tension)
         };
         Command {
             motor,

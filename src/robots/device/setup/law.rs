@@ -5,11 +5,12 @@ use crate::analytic::tree::TreeModel;
 use crate::error::Result;
 use crate::model::PlanarModel;
 use crate::robots::device::config::ControllerSection;
-use crate::robots::device::controller::{Assist, Law};
+use crate::robots::device::controller::{Assist, Distribution, Law};
 use crate::robots::device::hardware::Hardware;
 use crate::scenario::Scenario;
 
-pub(super) fn check_controller(scenario: &Scenario, c: &ControllerSection) -> Result<()> {
+/// `[controller]`'s numbers checked, and its tension distribution.
+pub(super) fn check_controller(scenario: &Scenario, c: &ControllerSection) -> Result<Distribution> {
     scenario.check_all(
         "controller",
         &[
@@ -52,15 +53,16 @@ pub(super) fn check_controller(scenario: &Scenario, c: &ControllerSection) -> Re
             ),
         ],
     )?;
-    if let Some(d) = &c.distribution {
-        if d != "minimum_norm" {
-            return Err(scenario.error_at(
-                "controller.distribution",
-                format!("controller.distribution = \"{d}\": expected \"minimum_norm\" (Pott's closed form)"),
-            ));
-        }
+    match c.distribution.as_deref().unwrap_or("minimum_norm") {
+        "minimum_norm" => Ok(Distribution::MinimumNorm),
+        "closed_form" => Ok(Distribution::ClosedForm),
+        d => Err(scenario.error_at(
+            "controller.distribution",
+            format!(
+                "controller.distribution = \"{d}\": expected \"minimum_norm\" (least tensions) or \"closed_form\" (Pott's, mid-range)"
+            ),
+        )),
     }
-    Ok(())
 }
 
 /// The actuated coordinates: the motors' joints (and, for cables, every joint they move).

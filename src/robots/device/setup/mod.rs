@@ -12,7 +12,7 @@ use crate::human::anthropometry::Sex;
 use crate::human::arm::Arm;
 use crate::model::PlanarModel;
 use crate::robots::device::config::{DeviceFile, HumanSection};
-use crate::robots::device::controller::{DeviceController, Law};
+use crate::robots::device::controller::{DeviceController, Distribution, Law};
 use crate::robots::device::hardware::Hardware;
 use crate::robots::device::trajectory::Trajectory;
 use crate::scenario::Scenario;
@@ -68,6 +68,8 @@ pub struct DeviceControllerTemplate {
     pub projection: Option<Projection>,
     /// The trajectory.
     pub trajectory: Trajectory,
+    /// The cables' tension distribution.
+    pub distribution: Distribution,
 }
 
 fn sex(scenario: &Scenario, h: &HumanSection) -> Result<Sex> {
@@ -89,7 +91,7 @@ impl Setup {
         let schedule =
             Schedule::from_scenario(scenario, &file.physics, c.period_s, "controller.period_s")?;
         let (device, hardware) = load_device(scenario, &file.model.urdf)?;
-        check_controller(scenario, c)?;
+        let distribution = check_controller(scenario, c)?;
         let g = [0.0, -file.physics.gravity_mps2];
         let independent: Vec<usize> = hardware.motors.iter().map(|m| m.joint).collect();
         let (mut q0, mut qd0) =
@@ -149,6 +151,7 @@ impl Setup {
                 model: model_est,
                 projection,
                 trajectory,
+                distribution,
             },
             file,
             scenario: scenario.clone(),
@@ -188,6 +191,12 @@ impl Setup {
             gains: (c.stiffness, c.damping),
             gravity_compensation: c.gravity_compensation,
             period_s: c.period_s,
+            reference_tension: self
+                .hardware
+                .cables
+                .iter()
+                .map(|k| t.distribution.reference(k.f_min, k.f_max))
+                .collect(),
         }
     }
 }
