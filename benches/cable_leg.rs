@@ -24,6 +24,11 @@
 //! first, the least of 15 interleaved runs of the two and of the patient model alone stepped
 //! through the run's steps, and the share that takes of the run with it.
 //!
+//! And `cable_leg_as_device/dedicated` and `/device`: the paper's passive 20 s run by the
+//! dedicated cable leg (`scenarios/cable_leg_passive.toml`) and by the same leg written as a
+//! device (`scenarios/device_cable_leg_passive.toml`: generic model, joint impedance, tension
+//! distribution), side by side, no recording (the device's target: within 15 %).
+//!
 //! `benches/scenarios.sh` adds what a user sees from the command line: each bundled scenario's
 //! process wall time, real-time factor, `.rrd` size and peak memory.
 
@@ -242,5 +247,20 @@ fn patient_model(c: &mut Criterion) {
     }
 }
 
-criterion_group!(all, benches, patient_model);
+fn device_vs_dedicated(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cable_leg_as_device");
+    for (name, file) in [
+        ("dedicated", "scenarios/cable_leg_passive.toml"),
+        ("device", "scenarios/device_cable_leg_passive.toml"),
+    ] {
+        let s = Scenario::load(&path(file), &[]).expect("bundled scenario");
+        let prepared = rehabsim::robots::prepare(&s).expect("prepared");
+        group.bench_function(name, |b| {
+            b.iter(|| prepared.simulate(false).expect("run"));
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(all, benches, patient_model, device_vs_dedicated);
 criterion_main!(all);
