@@ -64,7 +64,7 @@ fn movement(index: usize) -> Movement {
     Movement {
         index,
         from: [0.0, 0.0],
-        to: if index % 2 == 0 {
+        to: if index.is_multiple_of(2) {
             [0.1, 0.0]
         } else {
             [0.0, 0.1]
