@@ -29,6 +29,11 @@
 //! scenario's world, with its loads as the run left them); `benches/step_instructions.sh` gives
 //! the same step in instructions, which do not move with the machine's load.
 //!
+//! And `cable_leg_as_device/dedicated` and `/device`: the paper's passive 20 s run by the
+//! dedicated cable leg (`scenarios/cable_leg_passive.toml`) and by the same leg written as a
+//! device (`scenarios/device_cable_leg_passive.toml`: generic model, joint impedance, tension
+//! distribution), side by side, no recording (the device's target: within 15 %).
+//!
 //! `benches/scenarios.sh` adds what a user sees from the command line: each bundled scenario's
 //! process wall time, real-time factor, `.rrd` size and peak memory.
 
@@ -274,5 +279,21 @@ fn physics_step(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(all, physics_step, benches, patient_model);
+/// The cable leg's passive 20 s run by the dedicated robot and by the same leg as a device.
+fn device_vs_dedicated(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cable_leg_as_device");
+    for (name, file) in [
+        ("dedicated", "scenarios/cable_leg_passive.toml"),
+        ("device", "scenarios/device_cable_leg_passive.toml"),
+    ] {
+        let s = Scenario::load(&path(file), &[]).expect("bundled scenario");
+        let prepared = rehabsim::robots::prepare(&s).expect("prepared");
+        group.bench_function(name, |b| {
+            b.iter(|| prepared.simulate(false).expect("run"));
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(all, physics_step, benches, patient_model, device_vs_dedicated);
 criterion_main!(all);
