@@ -47,6 +47,57 @@ pub enum Command {
     /// Train the six-bar's human-torque estimator (4-32-1, Eqs. 10-12) on data the simulation
     /// generates; write its weights and a training report.
     TrainEstimator(crate::robots::sixbar::training::TrainArgs),
+    /// Write an FMI 2.0 co-simulation FMU of a scenario's plant (the robot, the human, the
+    /// sensors), driven by a controller outside (Simulink, Modelica, FMPy) or by its own.
+    Fmu(FmuArgs),
+}
+
+/// Arguments of `fmu`.
+#[derive(Debug, clap::Args)]
+pub struct FmuArgs {
+    /// Scenario file (TOML).
+    pub scenario: PathBuf,
+    /// The `.fmu` to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Override a scenario key, e.g. `--set sensors.angle_noise_rad=0.001` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Keep the robot's own controller inside the FMU (then it has no inputs).
+    #[arg(long)]
+    pub controller_inside: bool,
+    /// The FMU's binary (default: librehabsim_fmu.so beside this program, built by
+    /// `cargo build --release -p rehabsim-fmu`).
+    #[arg(long)]
+    pub library: Option<PathBuf>,
+}
+
+fn fmu(args: &FmuArgs) -> Result<()> {
+    let written = crate::fmi::export::export(&crate::fmi::export::Request {
+        scenario: args.scenario.clone(),
+        overrides: args.set.clone(),
+        out: args.out.clone(),
+        mode: match args.controller_inside {
+            true => crate::fmi::Mode::Inside,
+            false => crate::fmi::Mode::External,
+        },
+        library: args.library.clone(),
+    })?;
+    let count = |c| written.layout.refs(c).len();
+    use crate::fmi::Causality as C;
+    emit(&format!(
+        "wrote {} ({} bytes, {} files): {} inputs, {} outputs, {} truth outputs, {} calculated parameters, {} parameters + rrd; communication step a multiple of {} s\n",
+        args.out.display(),
+        written.bytes,
+        written.files.len(),
+        count(C::Input),
+        count(C::Output),
+        count(C::Truth),
+        count(C::Constant),
+        count(C::Parameter),
+        written.layout.period_s
+    ));
+    Ok(())
 }
 
 /// Arguments of `compare`.
@@ -174,6 +225,7 @@ pub fn main() -> ExitCode {
         Command::CohortMerge(args) => crate::cohort::command::merge(&args, &emit),
         Command::SynthSixbar(args) => crate::robots::sixbar::command::synth(&args),
         Command::TrainEstimator(args) => crate::robots::sixbar::training::command(&args),
+        Command::Fmu(args) => fmu(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -16,6 +16,7 @@
 //! - [`analytic`]: integrators for the papers' models, independent of rapier.
 //! - [`validate`]: analytic models against the physics, robot-generic.
 //! - [`study`], [`plot`]: scenario comparisons, parameter sweeps and their PNG plots.
+//! - [`fmi`]: the FMI 2.0 co-simulation face of a scenario (the `fmu/` crate's C functions).
 //! - [`cli`]: the command line on top.
 #![warn(missing_docs)]
 
@@ -24,6 +25,7 @@ pub mod cli;
 pub mod cohort;
 pub mod cosim;
 pub mod error;
+pub mod fmi;
 pub mod human;
 pub mod interrupt;
 pub mod linkage;

@@ -24,6 +24,7 @@
 pub mod initial;
 pub mod memo;
 pub mod noise;
+pub mod tap;
 pub mod tracking;
 
 use crate::error::{Error, Result};
@@ -315,6 +316,10 @@ where
                 t_s: t,
                 sample: k.is_multiple_of(schedule.control_steps_per_sample.max(1)),
             };
+            if let Flow::Stop(why) = tap::at_instant(&state, at) {
+                incomplete = Some(format!("{why} (at t = {t:.4} s)"));
+                break;
+            }
             let sensors = plant.sense(world, &state, at);
             let command = controller.update(&sensors);
             let flow = plant.commanded(world, &state, at, &sensors, &command, trace.as_mut())?;

@@ -178,6 +178,18 @@ pub trait Prepared: Send + Sync {
     fn table(&self, _output: &RunOutput) -> Option<String> {
         None
     }
+
+    /// The model and schedule of the scenario's loop, for an FMU of its plant with the robot's
+    /// controller inside (`rehabsim fmu --controller-inside`); `None`: no FMU.
+    fn fmi_loop(&self) -> Option<crate::fmi::Loop<'_>> {
+        None
+    }
+
+    /// The robot's external-controller face for an FMU (`src/robots/<robot>/fmi.rs`); `None`:
+    /// the FMU can only run the robot's own controller.
+    fn fmi_external(&self) -> Option<&dyn crate::fmi::External> {
+        None
+    }
 }
 
 /// A scenario's `[reference]` table (published figures by metric key) as [`Prepared::reference`]

@@ -11,6 +11,7 @@
 //! - [`reference`](mod@reference): the passive reference of an active-assistive run.
 //! - [`metrics`], [`recording`]: what a run reports and what its recording shows.
 //! - [`validate`]: the analytic model against the physics.
+//! - [`fmi`](mod@fmi): the FMU face with an external controller (cable tensions in).
 //!
 //! # The co-simulation loop
 //! Physics steps at `physics.dt_s` (1 ms by default); the controller runs every
@@ -30,6 +31,7 @@
 pub mod config;
 pub mod controller;
 pub mod dynamics;
+pub mod fmi;
 pub mod metrics;
 pub mod patient;
 pub mod recording;
@@ -77,5 +79,16 @@ impl Prepared for Setup {
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         Setup::run(self, keep_trace, sink)
+    }
+
+    fn fmi_loop(&self) -> Option<crate::fmi::Loop<'_>> {
+        Some(crate::fmi::Loop {
+            model: &self.model,
+            schedule: &self.schedule,
+        })
+    }
+
+    fn fmi_external(&self) -> Option<&dyn crate::fmi::External> {
+        Some(self)
     }
 }
