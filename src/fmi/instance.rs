@@ -367,9 +367,11 @@ impl Instance {
                         "parameter '{name}' (vr {vr}) is fixed after fmi2ExitInitializationMode"
                     ))
                 }
-                _ => return Err(format!(
+                _ => {
+                    return Err(format!(
                     "variable '{name}' (vr {vr}) is not an input or a parameter; it cannot be set"
-                )),
+                ))
+                }
             }
             if !x.is_finite() {
                 return Err(format!(

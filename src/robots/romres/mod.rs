@@ -60,6 +60,13 @@ impl Prepared for Setup {
         Setup::run(self, keep_trace, sink)
     }
 
+    fn fmi_loop(&self) -> Option<crate::fmi::Loop<'_>> {
+        Some(crate::fmi::Loop {
+            model: &self.model,
+            schedule: &self.schedule,
+        })
+    }
+
     fn has_table(&self) -> bool {
         true
     }

@@ -38,6 +38,7 @@ pub mod command;
 pub mod config;
 pub mod controller;
 pub mod estimator;
+pub mod fmi;
 pub mod gait;
 pub mod geometry;
 pub mod human;
@@ -87,5 +88,16 @@ impl Prepared for Setup {
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         Setup::run(self, keep_trace, sink)
+    }
+
+    fn fmi_loop(&self) -> Option<crate::fmi::Loop<'_>> {
+        Some(crate::fmi::Loop {
+            model: &self.model,
+            schedule: &self.schedule,
+        })
+    }
+
+    fn fmi_external(&self) -> Option<&dyn crate::fmi::External> {
+        Some(self)
     }
 }

@@ -549,6 +549,32 @@ impl Setup {
         sink: Option<&mut dyn TraceSink>,
         collect: bool,
     ) -> Result<(RunOutput, Vec<TrainingRow>)> {
+        let (q0, qd0) = self.initial_state();
+        let crank = self.linkage.index.joints[0];
+        let f = &self.file;
+        let controller = Controller::new(
+            &f.controller,
+            self.shaft(),
+            q0[crank],
+            qd0[crank],
+            f.sensors.speed_filter_s,
+        )
+        .with_estimator(self.estimator.clone());
+        self.run_controlled(controller, keep_trace, sink, collect)
+    }
+
+    /// Runs the scenario with `controller` in place of the paper's (the FMU's external one);
+    /// `collect`: with the estimator's training rows.
+    pub fn run_controlled<C>(
+        &self,
+        mut controller: C,
+        keep_trace: bool,
+        sink: Option<&mut dyn TraceSink>,
+        collect: bool,
+    ) -> Result<(RunOutput, Vec<TrainingRow>)>
+    where
+        C: cosim::Controller<Sensors = Sensors, Command = Command>,
+    {
         let mut world = World::new(&self.model, &self.file.physics.settings())?;
         let (q0, qd0) = self.initial_state();
         world.set_state(&q0, &qd0)?;
@@ -568,14 +594,6 @@ impl Setup {
             oracle: matches!(self.estimator, Some(Estimator::Truth)),
             rows: collect.then(Vec::new),
         };
-        let mut controller = Controller::new(
-            &f.controller,
-            self.shaft(),
-            q0[crank],
-            qd0[crank],
-            f.sensors.speed_filter_s,
-        )
-        .with_estimator(self.estimator.clone());
         let outcome = cosim::run(
             &self.model,
             &mut world,
