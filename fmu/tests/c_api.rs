@@ -31,7 +31,14 @@ fn unpacked(scenario: &str, mode: Mode) -> (tempfile::TempDir, String, rehabsim:
         std::fs::write(p, bytes).unwrap();
     }
     let md = std::fs::read_to_string(dir.path().join("modelDescription.xml")).unwrap();
-    let guid = md.split("guid=\"").nth(1).unwrap().split('"').next().unwrap().to_string();
+    let guid = md
+        .split("guid=\"")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap()
+        .to_string();
     (dir, guid, layout)
 }
 
@@ -72,7 +79,10 @@ fn set(c: Fmi2Component, vr: &[c_uint], v: &[f64]) -> i32 {
 
 fn get(c: Fmi2Component, vr: &[c_uint]) -> Vec<f64> {
     let mut v = vec![0.0; vr.len()];
-    assert_eq!(unsafe { fmi2GetReal(c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) }, OK);
+    assert_eq!(
+        unsafe { fmi2GetReal(c, vr.as_ptr(), vr.len(), v.as_mut_ptr()) },
+        OK
+    );
     v
 }
 
@@ -88,19 +98,39 @@ fn bad_input_from_the_importer_is_an_error_status_naming_it() {
     unsafe {
         // doStep before enterInitializationMode.
         assert_eq!(fmi2DoStep(c, 0.0, 0.01, 1), ERROR);
-        assert!(message().contains("before fmi2EnterInitializationMode"), "{}", message());
+        assert!(
+            message().contains("before fmi2EnterInitializationMode"),
+            "{}",
+            message()
+        );
         // An unknown value reference.
         assert_eq!(set(c, &[9999], &[1.0]), ERROR);
-        assert!(message().contains("unknown value reference 9999"), "{}", message());
+        assert!(
+            message().contains("unknown value reference 9999"),
+            "{}",
+            message()
+        );
         let mut x = [0.0];
         assert_eq!(fmi2GetReal(c, [4242].as_ptr(), 1, x.as_mut_ptr()), ERROR);
         assert!(message().contains("4242"), "{}", message());
         // A NaN input, named.
-        let cable1 = layout.reals.iter().position(|v| v.signal.name == "cable1.tension").unwrap() as c_uint;
+        let cable1 = layout
+            .reals
+            .iter()
+            .position(|v| v.signal.name == "cable1.tension")
+            .unwrap() as c_uint;
         assert_eq!(set(c, &[cable1], &[f64::NAN]), ERROR);
-        assert!(message().contains("'cable1.tension'") && message().contains("NaN"), "{}", message());
+        assert!(
+            message().contains("'cable1.tension'") && message().contains("NaN"),
+            "{}",
+            message()
+        );
         // An output cannot be set.
-        let out = layout.reals.iter().position(|v| v.signal.name == "truth.hip.q").unwrap() as c_uint;
+        let out = layout
+            .reals
+            .iter()
+            .position(|v| v.signal.name == "truth.hip.q")
+            .unwrap() as c_uint;
         assert_eq!(set(c, &[out], &[0.0]), ERROR);
         assert!(message().contains("'truth.hip.q'"), "{}", message());
         start(c, 2.5);
@@ -111,11 +141,23 @@ fn bad_input_from_the_importer_is_an_error_status_naming_it() {
         }
         // The wrong communication point.
         assert_eq!(fmi2DoStep(c, 0.5, 0.01, 1), ERROR);
-        assert!(message().contains("currentCommunicationPoint"), "{}", message());
+        assert!(
+            message().contains("currentCommunicationPoint"),
+            "{}",
+            message()
+        );
         // A parameter after initialisation.
-        let p = layout.reals.iter().position(|v| v.signal.name == "sensors.angle_noise_rad").unwrap() as c_uint;
+        let p = layout
+            .reals
+            .iter()
+            .position(|v| v.signal.name == "sensors.angle_noise_rad")
+            .unwrap() as c_uint;
         assert_eq!(set(c, &[p], &[0.1]), ERROR);
-        assert!(message().contains("'sensors.angle_noise_rad'"), "{}", message());
+        assert!(
+            message().contains("'sensors.angle_noise_rad'"),
+            "{}",
+            message()
+        );
         // After all that the instance still steps.
         assert_eq!(fmi2DoStep(c, 0.0, 0.01, 1), OK, "{}", message());
         // Stepping past the stop time is an error saying where the run ended.
@@ -136,28 +178,48 @@ fn a_missing_resource_or_a_foreign_guid_fails_instantiation_with_a_message() {
     std::fs::remove_file(dir.path().join("resources/urdf/cable_leg.urdf")).unwrap();
     assert!(instantiate(dir.path(), &guid).is_null());
     assert!(message().contains("cable_leg.urdf"), "{}", message());
-    std::fs::remove_file(dir.path().join("resources/scenarios/cable_leg_passive.toml")).unwrap();
+    std::fs::remove_file(
+        dir.path()
+            .join("resources/scenarios/cable_leg_passive.toml"),
+    )
+    .unwrap();
     assert!(instantiate(dir.path(), &guid).is_null());
     assert!(message().contains("missing resource"), "{}", message());
     assert!(instantiate(Path::new("/nonexistent"), &guid).is_null());
-    assert!(message().contains("missing resource") && message().contains("fmu.toml"), "{}", message());
+    assert!(
+        message().contains("missing resource") && message().contains("fmu.toml"),
+        "{}",
+        message()
+    );
 }
 
 /// Steps `c` for `n` control periods with tensions `f` on every step; returns the truth
 /// outputs after every step.
 fn drive(c: Fmi2Component, layout: &rehabsim::fmi::Layout, f: [f64; 4], k: usize) -> Vec<f64> {
     let inputs: Vec<c_uint> = (0..4).collect();
-    let truth: Vec<c_uint> = layout.refs(rehabsim::fmi::Causality::Truth).iter().map(|&i| i as c_uint).collect();
+    let truth: Vec<c_uint> = layout
+        .refs(rehabsim::fmi::Causality::Truth)
+        .iter()
+        .map(|&i| i as c_uint)
+        .collect();
     assert_eq!(set(c, &inputs, &f), OK);
     let t = k as f64 * layout.period_s;
-    assert_eq!(unsafe { fmi2DoStep(c, t, layout.period_s, 1) }, OK, "{}", message());
+    assert_eq!(
+        unsafe { fmi2DoStep(c, t, layout.period_s, 1) },
+        OK,
+        "{}",
+        message()
+    );
     get(c, &truth)
 }
 
 #[test]
 fn two_instances_in_one_process_share_nothing() {
     let (dir, guid, layout) = unpacked("cable_leg_passive.toml", Mode::External);
-    let (a, b) = (instantiate(dir.path(), &guid), instantiate(dir.path(), &guid));
+    let (a, b) = (
+        instantiate(dir.path(), &guid),
+        instantiate(dir.path(), &guid),
+    );
     start(a, 2.5);
     start(b, 2.5);
     let (fa, fb) = ([0.1, 5.0, 0.1, 5.0], [20.0, 0.1, 20.0, 0.1]);
@@ -173,7 +235,12 @@ fn two_instances_in_one_process_share_nothing() {
     let ts: Vec<Vec<f64>> = (0..50).map(|k| drive(solo, &layout, fa, k)).collect();
     assert_eq!(ta, ts);
     // And the other instance really ran something else: its hip went the other way.
-    assert!(ta[49][0] * tb[49][0] < 0.0, "hip a {} b {}", ta[49][0], tb[49][0]);
+    assert!(
+        ta[49][0] * tb[49][0] < 0.0,
+        "hip a {} b {}",
+        ta[49][0],
+        tb[49][0]
+    );
     for c in [a, b, solo] {
         unsafe {
             assert_eq!(fmi2Terminate(c), OK);
@@ -194,7 +261,10 @@ fn controller_inside_has_no_inputs_and_steps_many_periods_at_once() {
         let hip = get(c, &[0])[0].to_degrees();
         assert!((hip + 60.0).abs() < 1.0, "hip {hip} deg");
         let rrd = CString::new("x.rrd").unwrap();
-        assert_eq!(fmi2SetString(c, [0].as_ptr(), 1, [rrd.as_ptr()].as_ptr()), ERROR);
+        assert_eq!(
+            fmi2SetString(c, [0].as_ptr(), 1, [rrd.as_ptr()].as_ptr()),
+            ERROR
+        );
         assert!(message().contains("'rrd'"), "{}", message());
         fmi2FreeInstance(c);
     }

@@ -1,9 +1,10 @@
 //! One FMU instance: its state machine (instantiated, initialising, stepping, terminated), its
 //! values, and the worker thread that runs the robot's loop in lockstep with `doStep`.
 //!
-//! The worker runs the scenario's normal loop ([`crate::cosim::run`]); at each control instant
+//! The worker runs the scenario's normal loop ([`crate::cosim::run`]); at a control instant
 //! it sends the outputs (sensors, then truth) to the instance and waits for the next message:
-//! one control period's inputs, or the end. `doStep(h)` sends `h / period` such messages. Two
+//! the inputs and the number of control periods `h / period` of a `doStep(h)` to hold them
+//! for (one round trip per `doStep`), or the end. Two
 //! instances share nothing: each has its own scenario, prepared robot, thread, channels and
 //! tap (the tap is thread-local), and the library keeps no global state a run writes.
 //! Every misuse is an `Err` with a message naming the variable or the call, never a panic.
@@ -71,8 +72,8 @@ enum Phase {
 
 /// A message to the worker.
 enum Go {
-    /// Run one control period with these inputs.
-    Step(Vec<f64>),
+    /// Run this many control periods with these inputs (held).
+    Step(Vec<f64>, u64),
 }
 
 /// A control instant's outputs from the worker.
@@ -323,20 +324,18 @@ impl Instance {
                 "communicationStepSize = {h_s} s is not a whole number of control periods ({p} s)"
             ));
         }
-        let inputs = self.input_values();
-        for _ in 0..n.round() as u64 {
-            let sent = self
-                .worker
-                .as_ref()
-                .and_then(|w| w.to.as_ref())
-                .map(|to| to.send(Go::Step(inputs.clone())).is_ok());
-            if sent != Some(true) {
-                // The worker has ended; receive() says why.
-                return self.receive();
-            }
-            self.receive()?;
-            self.instants += 1;
+        let n = n.round() as u64;
+        let sent = self
+            .worker
+            .as_ref()
+            .and_then(|w| w.to.as_ref())
+            .map(|to| to.send(Go::Step(self.input_values(), n)).is_ok());
+        if sent != Some(true) {
+            // The worker has ended; receive() says why.
+            return self.receive();
         }
+        self.receive()?;
+        self.instants += n;
         Ok(())
     }
 
@@ -465,13 +464,21 @@ impl Drop for Instance {
 struct ChannelPort {
     to_host: Sender<Instant>,
     from_host: Receiver<Go>,
+    /// The host's inputs, held, and the control instants still to pass with them before the
+    /// next exchange (a `doStep` of several periods is one round trip).
+    held: Vec<f64>,
+    remaining: u64,
     truth: Rc<RefCell<(f64, Vec<f64>)>>,
     stopped: Rc<Cell<bool>>,
 }
 
 impl ChannelPort {
     /// Sends `values` then `truth`; `Some(inputs)` for the next period, `None` at the end.
-    fn exchange_values(&mut self, values: &[f64]) -> Option<Vec<f64>> {
+    fn exchange_values(&mut self, values: &[f64]) -> Option<&[f64]> {
+        if self.remaining > 0 {
+            self.remaining -= 1;
+            return Some(&self.held);
+        }
         let (t_s, truth) = &*self.truth.borrow();
         let mut all = values.to_vec();
         all.extend_from_slice(truth);
@@ -486,7 +493,11 @@ impl ChannelPort {
             return None;
         }
         match self.from_host.recv() {
-            Ok(Go::Step(u)) => Some(u),
+            Ok(Go::Step(u, n)) => {
+                self.held = u;
+                self.remaining = n.saturating_sub(1);
+                Some(&self.held)
+            }
             Err(_) => None,
         }
     }
@@ -517,6 +528,8 @@ fn work(
     let mut port = ChannelPort {
         to_host,
         from_host,
+        held: Vec::new(),
+        remaining: 0,
         truth: truth.clone(),
         stopped: stopped.clone(),
     };
