@@ -120,9 +120,9 @@ pub fn xml(layout: &Layout, model_name: &str, description: &str, guid: &str) -> 
             "      <Real{unit}{start}/>\n    </ScalarVariable>\n"
         ));
     }
-    x.push_str(&format!(
-        "    <ScalarVariable name=\"rrd\" valueReference=\"0\" description=\"The Rerun recording the FMU writes when it terminates (empty: none)\" causality=\"parameter\" variability=\"fixed\" initial=\"exact\">\n      <String start=\"\"/>\n    </ScalarVariable>\n"
-    ));
+    x.push_str(
+        "    <ScalarVariable name=\"rrd\" valueReference=\"0\" description=\"The Rerun recording the FMU writes when it terminates (empty: none)\" causality=\"parameter\" variability=\"fixed\" initial=\"exact\">\n      <String start=\"\"/>\n    </ScalarVariable>\n",
+    );
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
     let outputs: Vec<usize> = (0..layout.reals.len())
         .filter(|&i| {

@@ -34,6 +34,9 @@ pub struct Written {
     pub bytes: usize,
 }
 
+/// A file of the archive: its path inside it and its contents.
+pub type File = (String, Vec<u8>);
+
 /// The cdylib's file name as cargo builds it.
 pub const LIBRARY_FILE: &str = "librehabsim_fmu.so";
 
@@ -102,7 +105,7 @@ pub fn export(req: &Request) -> Result<Written> {
 
 /// The FMU's variables and files (path in the archive, contents) for `req`, not yet zipped
 /// (`req.out` unused).
-pub fn contents(req: &Request) -> Result<(Layout, Vec<(String, Vec<u8>)>)> {
+pub fn contents(req: &Request) -> Result<(Layout, Vec<File>)> {
     let scenario = Scenario::load(&req.scenario, &req.overrides)?;
     let prepared = crate::robots::prepare(&scenario)?;
     let layout = Layout::of(&scenario, prepared.as_ref(), req.mode)?;

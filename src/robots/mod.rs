@@ -8,6 +8,7 @@
 //! Adding a robot is one new folder and one line in [`REGISTRY`].
 
 pub mod cable_leg;
+pub mod fmi;
 pub mod romres;
 pub mod sixbar;
 pub mod stretch_test;
@@ -181,13 +182,13 @@ pub trait Prepared: Send + Sync {
 
     /// The model and schedule of the scenario's loop, for an FMU of its plant with the robot's
     /// controller inside (`rehabsim fmu --controller-inside`); `None`: no FMU.
-    fn fmi_loop(&self) -> Option<crate::fmi::Loop<'_>> {
+    fn fmi_loop(&self) -> Option<fmi::Loop<'_>> {
         None
     }
 
     /// The robot's external-controller face for an FMU (`src/robots/<robot>/fmi.rs`); `None`:
     /// the FMU can only run the robot's own controller.
-    fn fmi_external(&self) -> Option<&dyn crate::fmi::External> {
+    fn fmi_external(&self) -> Option<&dyn fmi::External> {
         None
     }
 }

@@ -6,7 +6,7 @@ use super::controller::{Allocation, Case, Command, Sensors};
 use super::dynamics::Segment;
 use super::Setup;
 use crate::error::Result;
-use crate::fmi::{External, Port, Remote, Signal};
+use crate::robots::fmi::{External, Port, Remote, Signal};
 use crate::robots::RunOutput;
 
 /// Outputs in the order [`read`] writes them.
@@ -89,7 +89,7 @@ impl External for Setup {
             .zip(f0)
             .map(|(c, f)| {
                 Signal::new(
-                    format!("{}.tension", crate::fmi::identifier(&c.name)),
+                    format!("{}.tension", crate::robots::fmi::identifier(&c.name)),
                     "N",
                     format!("Tension of cable '{}', held over the step (a cable only pulls: below 0 it is slack)", c.name),
                 )
@@ -141,7 +141,7 @@ impl External for Setup {
             e("gravity", "m/s2", "g", p.gravity_mps2),
         ];
         for (c, name) in m.cables.iter().zip(&self.file.cables) {
-            let n = crate::fmi::identifier(&name.name);
+            let n = crate::robots::fmi::identifier(&name.name);
             let seg = f64::from(u8::from(c.segment == Segment::Shank));
             v.push(e(
                 &format!("{n}.segment"),

@@ -5,7 +5,7 @@
 use super::controller::{Command, Sensors};
 use super::setup::Setup;
 use crate::error::Result;
-use crate::fmi::{External, Port, Remote, Signal};
+use crate::robots::fmi::{External, Port, Remote, Signal};
 use crate::robots::RunOutput;
 
 /// Outputs in the order [`read`] writes them.

@@ -90,14 +90,14 @@ impl Prepared for Setup {
         Setup::run(self, keep_trace, sink)
     }
 
-    fn fmi_loop(&self) -> Option<crate::fmi::Loop<'_>> {
-        Some(crate::fmi::Loop {
+    fn fmi_loop(&self) -> Option<crate::robots::fmi::Loop<'_>> {
+        Some(crate::robots::fmi::Loop {
             model: &self.model,
             schedule: &self.schedule,
         })
     }
 
-    fn fmi_external(&self) -> Option<&dyn crate::fmi::External> {
+    fn fmi_external(&self) -> Option<&dyn crate::robots::fmi::External> {
         Some(self)
     }
 }

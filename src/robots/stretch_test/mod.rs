@@ -67,4 +67,11 @@ impl Prepared for Setup {
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         Setup::run(self, keep_trace, sink)
     }
+
+    fn fmi_loop(&self) -> Option<crate::robots::fmi::Loop<'_>> {
+        Some(crate::robots::fmi::Loop {
+            model: &self.model,
+            schedule: &self.schedule,
+        })
+    }
 }
