@@ -13,8 +13,7 @@ parameters `estimate.*`); the gains, limits and path are the scenario's (cable_l
 import argparse
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmu_client import open_fmu
 
 PERIOD_S = 0.01  # controller.period_s
 MD, CD, KD = np.array([1.0, 1.0]), np.array([12.0, 12.0]), np.array([25.0, 25.0])
@@ -145,16 +144,7 @@ def estimate(fmu, vr):
 def run(path, duration_s=20.0, rrd=None, name="cable_leg"):
     """Runs the FMU for `duration_s` with the NumPy controller; returns (t, θ) of the engine's
     truth at each control instant, θ in degrees (hip, knee)."""
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-    fmu.instantiate()
-    if rrd:
-        fmu.setString([vr["rrd"]], [rrd])
-    fmu.setupExperiment(startTime=0.0, stopTime=duration_s)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
+    fmu, vr, _ = open_fmu(path, name, duration_s, rrd)
     ctrl = SwitchingImpedance(Leg(estimate(fmu, vr)), [F_MIN] * 4)
     outputs = [vr[n] for n in ("encoder.hip.angle", "encoder.knee.angle", "encoder.hip.rate",
                                "encoder.knee.rate", "torque_meter.hip", "torque_meter.knee",

@@ -12,8 +12,7 @@ import argparse
 import math
 
 import numpy as np
-from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmu_client import open_fmu
 
 KP, KD = 400.0, 20.0  # N·m/rad, N·m·s/rad
 FILTER_S = 0.005
@@ -21,17 +20,8 @@ FILTER_S = 0.005
 
 def run(path, speed=2.95, ramp=1.0, duration_s=20.0, rrd=None):
     """Returns (t, crank angle, crank rate) of the engine's truth at each communication point."""
-    md = read_model_description(path)
-    vr = {v.name: v.valueReference for v in md.modelVariables}
+    fmu, vr, md = open_fmu(path, "sixbar", duration_s, rrd)
     h = float(md.defaultExperiment.stepSize)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=extract(path),
-                    modelIdentifier=md.coSimulation.modelIdentifier, instanceName="sixbar")
-    fmu.instantiate()
-    if rrd:
-        fmu.setString([vr["rrd"]], [rrd])
-    fmu.setupExperiment(startTime=0.0, stopTime=duration_s)
-    fmu.enterInitializationMode()
-    fmu.exitInitializationMode()
     enc, tq = vr["encoder.crank.angle"], vr["crank.torque"]
     truth = [vr["truth.crank_joint.q"], vr["truth.crank_joint.qd"]]
     steps = int(round(duration_s / h))

@@ -124,36 +124,34 @@ pub fn xml(layout: &Layout, model_name: &str, description: &str, guid: &str) -> 
         "    <ScalarVariable name=\"rrd\" valueReference=\"0\" description=\"The Rerun recording the FMU writes when it terminates (empty: none)\" causality=\"parameter\" variability=\"fixed\" initial=\"exact\">\n      <String start=\"\"/>\n    </ScalarVariable>\n",
     );
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
-    let outputs: Vec<usize> = (0..layout.reals.len())
-        .filter(|&i| {
-            matches!(
-                layout.reals[i].causality,
-                Causality::Output | Causality::Truth
-            )
-        })
-        .collect();
-    if !outputs.is_empty() {
-        x.push_str("    <Outputs>\n");
-        for i in &outputs {
-            x.push_str(&format!("      <Unknown index=\"{}\"/>\n", i + 1));
-        }
-        x.push_str("    </Outputs>\n");
-    }
-    let initial: Vec<usize> = (0..layout.reals.len())
-        .filter(|&i| {
-            matches!(
-                layout.reals[i].causality,
-                Causality::Output | Causality::Truth | Causality::Constant
-            )
-        })
-        .collect();
-    if !initial.is_empty() {
-        x.push_str("    <InitialUnknowns>\n");
-        for i in &initial {
-            x.push_str(&format!("      <Unknown index=\"{}\"/>\n", i + 1));
-        }
-        x.push_str("    </InitialUnknowns>\n");
-    }
+    unknowns(
+        &mut x,
+        layout,
+        "Outputs",
+        &[Causality::Output, Causality::Truth],
+    );
+    unknowns(
+        &mut x,
+        layout,
+        "InitialUnknowns",
+        &[Causality::Output, Causality::Truth, Causality::Constant],
+    );
     x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
     x
+}
+
+/// A `ModelStructure` list (`Outputs`, `InitialUnknowns`) of the variables of `causalities`, by
+/// their 1-based index among the model variables; nothing when there is none.
+fn unknowns(x: &mut String, layout: &Layout, element: &str, causalities: &[Causality]) {
+    let of: Vec<usize> = (0..layout.reals.len())
+        .filter(|&i| causalities.contains(&layout.reals[i].causality))
+        .collect();
+    if of.is_empty() {
+        return;
+    }
+    x.push_str(&format!("    <{element}>\n"));
+    for i in of {
+        x.push_str(&format!("      <Unknown index=\"{}\"/>\n", i + 1));
+    }
+    x.push_str(&format!("    </{element}>\n"));
 }
