@@ -24,6 +24,7 @@
 pub mod initial;
 pub mod memo;
 pub mod noise;
+pub mod tap;
 pub mod tracking;
 
 use crate::error::{Error, Result};
@@ -334,6 +335,10 @@ where
                 t_s: t,
                 sample: k.is_multiple_of(schedule.control_steps_per_sample.max(1)),
             };
+            if let Flow::Stop(why) = tap::at_instant(&state, at) {
+                incomplete = Some(format!("{why} (at t = {t:.4} s)"));
+                break;
+            }
             let timing = plant.timing(&state, at);
             if let Some(late) = pending.take() {
                 held = Some(late);

@@ -9,6 +9,7 @@
 
 pub mod cable_leg;
 pub mod device;
+pub mod fmi;
 pub mod romres;
 pub mod sixbar;
 pub mod stretch_test;
@@ -183,6 +184,18 @@ pub trait Prepared: Send + Sync {
 
     /// The robot's table of a run whose trace was kept, as CSV text.
     fn table(&self, _output: &RunOutput) -> Option<String> {
+        None
+    }
+
+    /// The model and schedule of the scenario's loop, for an FMU of its plant with the robot's
+    /// controller inside (`rehabsim fmu --controller-inside`); `None`: no FMU.
+    fn fmi_loop(&self) -> Option<fmi::Loop<'_>> {
+        None
+    }
+
+    /// The robot's external-controller face for an FMU (`src/robots/<robot>/fmi.rs`); `None`:
+    /// the FMU can only run the robot's own controller.
+    fn fmi_external(&self) -> Option<&dyn fmi::External> {
         None
     }
 }
