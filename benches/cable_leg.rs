@@ -295,5 +295,11 @@ fn device_vs_dedicated(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(all, physics_step, benches, patient_model, device_vs_dedicated);
+criterion_group!(
+    all,
+    physics_step,
+    benches,
+    patient_model,
+    device_vs_dedicated
+);
 criterion_main!(all);

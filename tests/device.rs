@@ -64,3 +64,69 @@ fn new_device_writes_files_that_run_and_validate_as_written() {
     // It refuses to overwrite.
     assert!(rehabsim::robots::device::template::write(dir.path()).is_err());
 }
+
+/// `compare` and `sweep` work on a device with no device code of theirs: the passive and the
+/// assist-as-needed reaching runs side by side (the assisting run, with the human's own effort
+/// and a learning law, tracks worse than the stiff passive one, as the README's figures say),
+/// and a sweep of the task stiffness whose path error falls as the stiffness rises (500 N/m
+/// against the bundled 2000).
+#[test]
+fn compare_and_sweep_run_on_a_device() {
+    let bin = env!("CARGO_BIN_EXE_rehabsim");
+    let dir = tempfile::tempdir().unwrap();
+    let passive = repo("scenarios/device_reaching_passive.toml");
+    let assist = repo("scenarios/device_reaching_assist.toml");
+    let o = std::process::Command::new(bin)
+        .args(["compare", "--format", "csv"])
+        .arg(&passive)
+        .arg(&assist)
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let row = out
+        .lines()
+        .find(|l| l.starts_with("path_error_rms_mm"))
+        .unwrap_or_else(|| panic!("no path error row in\n{out}"));
+    let v: Vec<f64> = row
+        .split(',')
+        .skip(1)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    assert!(v.len() >= 2 && v[0] < v[1], "passive against assist: {row}");
+
+    let sweep = dir.path().join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "[sweep]\ndescription = \"task stiffness\"\nscenario = \"{}\"\nmetric = \"path_error_rms_mm\"\n\n[[sweep.grid]]\nkey = \"controller.stiffness\"\nvalues = [500.0, 2000.0]\n",
+            passive.display()
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.path().join("out");
+    let o = std::process::Command::new(bin)
+        .arg("sweep")
+        .arg(&sweep)
+        .arg("--out")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out_dir.join("results.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3, "{csv}");
+    let col = rows[0]
+        .iter()
+        .position(|c| *c == "path_error_rms_mm")
+        .unwrap();
+    let err = |r: &Vec<&str>| r[col].parse::<f64>().unwrap();
+    assert!(
+        err(&rows[1]) > err(&rows[2]),
+        "a softer handle should track worse: {csv}"
+    );
+}
