@@ -75,21 +75,20 @@ fn four_shards_merged_equal_the_unsharded_sweep() {
         dir.path().join("shards"),
         dir.path().join("merged"),
     );
-    // The bundled sweep file, unsharded and as four shard processes at once.
-    let file = common::repo("scenarios/sweep_cable_leg_gains.toml");
-    ok(&rehabsim(&[
-        "sweep",
-        s(&file),
-        "--out",
-        s(&full),
-        "--jobs",
-        "1",
-    ]));
+    // The passive scenario over a 3 x 2 gains grid, unsharded and as four shard processes at
+    // once (tests/study.rs reads the bundled sweep files and their grids).
+    let sc = scenario();
+    let full_args = [
+        &["sweep", sc.as_str(), "--out", s(&full), "--jobs", "1"][..],
+        &GRID[..],
+    ];
+    ok(&rehabsim(&full_args.concat()));
     // Spawned together, then waited for: four processes writing into one folder at once.
     let children: Vec<_> = (0..4)
         .map(|k| {
             Command::new(env!("CARGO_BIN_EXE_rehabsim"))
-                .args(["sweep", s(&file), "--out", s(&shards), "--jobs", "1"])
+                .args(["sweep", sc.as_str(), "--out", s(&shards), "--jobs", "1"])
+                .args(GRID)
                 .args(["--shard", &format!("{k}/4")])
                 .stdout(std::process::Stdio::piped())
                 .stderr(std::process::Stdio::piped())
@@ -120,7 +119,7 @@ fn four_shards_merged_equal_the_unsharded_sweep() {
             "{n} differs between the unsharded and the merged sweep"
         );
     }
-    // Interleaved: shard 1 of 4 ran cells 1, 5, 9, 13, 17.
+    // Interleaved: shard 1 of 4 ran cells 1 and 5 of the 6.
     let text = std::fs::read_to_string(shards.join("shard-1-of-4.json")).unwrap();
     let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
     let cells: Vec<u64> = doc["rows"]
@@ -129,7 +128,7 @@ fn four_shards_merged_equal_the_unsharded_sweep() {
         .iter()
         .map(|r| r["cell"].as_u64().unwrap())
         .collect();
-    assert_eq!(cells, [1, 5, 9, 13, 17]);
+    assert_eq!(cells, [1, 5]);
 }
 
 #[test]
