@@ -290,7 +290,7 @@ pub struct SupervisorSection {
     /// the robot's).
     #[serde(default)]
     pub following_error_deg: Option<f64>,
-    /// A reading unchanged this long while the reference moves is stale, s (default 0.05).
+    /// A reading unchanged this long while the reference moves is stale, s (default the robot's: 0.05; ROMRES 0.5).
     #[serde(default)]
     pub stale_s: Option<f64>,
     /// The watchdog: a command held longer than this many periods trips it (default 1).

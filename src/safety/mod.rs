@@ -62,6 +62,8 @@ pub struct Profile {
     pub max_torque_nm: f64,
     /// Default following-error limit, rad.
     pub following_rad: f64,
+    /// Default staleness, s (a reading unchanged that long while the reference moves).
+    pub stale_s: f64,
     /// The device's response.
     pub response: Response,
     /// The target `rehabsim faults` gives a kind of each class (an index among the class's

@@ -229,7 +229,7 @@ pub fn check_supervisor(
         .map(f64::to_radians)
         .unwrap_or(p.following_rad);
     positive("following_error_deg", following)?;
-    let stale = s.stale_s.unwrap_or(0.05);
+    let stale = s.stale_s.unwrap_or(p.stale_s);
     positive("stale_s", stale)?;
     let within = s.safe_within_s.unwrap_or(0.1);
     positive("safe_within_s", within)?;

@@ -45,6 +45,7 @@ pub fn plan(scenario: &Scenario, file: &CableLegFile, path: &Trajectory) -> Resu
         max_force_n: f_max,
         max_torque_nm: 60.0,
         following_rad: 5f64.to_radians(),
+        stale_s: 0.05,
         response: Response::Brake,
         // cable2 lifts the thigh (the exercise's largest tension).
         preferred: vec![(Class::Cable, 1), (Class::Actuator, 1)],

@@ -21,6 +21,12 @@ pub struct RomresFile {
     /// `[record]`.
     #[serde(default)]
     pub record: RecordSection,
+    /// `[[fault]]`: faults injected into the run (see `crate::safety`).
+    #[serde(default)]
+    pub fault: Vec<crate::fault_sections::FaultSection>,
+    /// `[supervisor]`: the safety supervisor (see `crate::safety`).
+    #[serde(default)]
+    pub supervisor: Option<crate::fault_sections::SupervisorSection>,
     /// `[model]`: with `[limb]`, its URDF is the rig alone (`urdf/romres_rig.urdf`).
     pub model: ModelSection,
     /// `[limb]`: the subject's limb the splint is on, written into the model from `[subject]`

@@ -12,6 +12,7 @@
 //! - [`config`]: the scenario files' sections; [`setup`], [`run`]: the scenario checked (a
 //!   `[limb]`'s limb written from its subject and its towers placed: [`setup::limb`],
 //!   [`setup::placement`]), and the plant on the shared loop;
+//! - [`safety`]: its faults and supervisor (the brakes on pulleys and elevators);
 //! - [`metrics`], [`recording`], [`validate`].
 //!
 //! Most loops here run over the two sides (pulley, cable, elevator, load cell `i`) and index
@@ -26,6 +27,7 @@ pub mod identify;
 pub mod metrics;
 pub mod recording;
 pub mod run;
+pub mod safety;
 pub mod setup;
 pub mod validate;
 
@@ -53,7 +55,13 @@ impl Prepared for Setup {
     }
 
     fn metric_names(&self) -> Vec<String> {
-        metrics::names(&self.file, self.patient.is_some())
+        let mut names = metrics::names(&self.file, self.patient.is_some());
+        names.extend(crate::safety::metric_names(self.safety.as_ref()));
+        names
+    }
+
+    fn safety(&self) -> Option<&crate::safety::Plan> {
+        self.safety.as_ref()
     }
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {

@@ -64,6 +64,7 @@ pub fn plan(
         max_force_n: 400.0,
         max_torque_nm: peak * 1.01,
         following_rad: 10f64.to_radians(),
+        stale_s: 0.05,
         response: Response::TorqueOff,
         preferred: Vec::new(),
     };

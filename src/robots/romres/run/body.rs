@@ -51,3 +51,19 @@ impl RomresPlant<'_> {
         self.loads.body_nm / self.setup.geometry.limb_length_m
     }
 }
+
+impl RomresPlant<'_> {
+    /// The pulley motors' torques and the elevators' rates the plant applies at `t_s`: the
+    /// command's, or what the safety layer leaves of it (its faults, the supervisor's brakes).
+    pub(super) fn drives(&mut self, state: &JointState, t_s: f64) -> ([f64; 2], [f64; 2]) {
+        let (p, c) = (&self.setup.parts, &self.setup.file.controller);
+        let Some(s) = self.safety.as_mut() else {
+            return (self.motor_nm, self.drive_rate);
+        };
+        let psi = [state.q[p.pulley[0]], state.q[p.pulley[1]]];
+        let rate = [state.qd[p.pulley[0]], state.qd[p.pulley[1]]];
+        let gains = [c.k_high_nm_per_rad, c.d_high_nms_per_rad];
+        let asked = (self.motor_nm, self.drive_rate);
+        s.drives(asked, (psi, rate), (gains, c.max_torque_nm), t_s)
+    }
+}

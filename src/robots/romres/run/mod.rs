@@ -129,6 +129,10 @@ struct RomresPlant<'a> {
     direction: f64,
     /// The patient layer's state (`[patient]`), if the scenario has one.
     body: Option<crate::human::patient::PatientState>,
+    /// Faults and the supervisor (`[[fault]]`, `[supervisor]`), if the scenario has either.
+    safety: Option<super::safety::RomresSafety>,
+    /// Each cable's slip (m) by its faults, `None` while it carries no tension.
+    slip: [Option<f64>; 2],
 }
 
 impl RomresPlant<'_> {
@@ -137,7 +141,8 @@ impl RomresPlant<'_> {
         let p = &self.setup.parts;
         std::array::from_fn(|i| {
             let r = self.setup.geometry.pulley_radius_m[i];
-            self.rest0[i] + r * self.pulley_sign[i] * (q[p.pulley[i]] - self.psi0[i])
+            let slip = self.slip[i].unwrap_or(0.0);
+            self.rest0[i] + r * self.pulley_sign[i] * (q[p.pulley[i]] - self.psi0[i]) + slip
         })
     }
 
@@ -147,7 +152,10 @@ impl RomresPlant<'_> {
             return [CableState::default(); 2];
         }
         let rest = self.rest(q);
-        std::array::from_fn(|i| self.cables[i].state(world, rest[i]))
+        std::array::from_fn(|i| match self.slip[i] {
+            Some(_) => self.cables[i].state(world, rest[i]),
+            None => CableState::default(),
+        })
     }
 
     fn set_stiffness(&mut self, rest: &[f64; 2]) {
@@ -204,7 +212,7 @@ impl Plant for RomresPlant<'_> {
                 self.patient_n += sign * push.force_n * push.share(t);
             }
         }
-        Sensors {
+        let sensors = Sensors {
             t_s: t,
             pulley_rad: [
                 quantise(state.q[p.pulley[0]], counts),
@@ -216,7 +224,14 @@ impl Plant for RomresPlant<'_> {
             ],
             load_cell_n: load,
             inclinometer_rad: self.noise.add(theta, s.inclinometer_noise_deg.to_radians()),
-        }
+        };
+        self.safety.as_mut().map_or(sensors, |s| s.sensed(sensors))
+    }
+
+    fn timing(&mut self, state: &JointState, at: ControlInstant) -> cosim::Timing {
+        let theta = state.q[self.setup.parts.limb];
+        let on = |s: &mut super::safety::RomresSafety| s.control_instant(at.t_s, theta);
+        self.safety.as_mut().map_or(cosim::Timing::OnTime, on)
     }
 
     fn commanded(
@@ -226,8 +241,11 @@ impl Plant for RomresPlant<'_> {
         at: ControlInstant,
         sensors: &Sensors,
         cmd: &Command,
-        trace: Option<&mut Trace>,
+        mut trace: Option<&mut Trace>,
     ) -> Result<Flow> {
+        if let Some(s) = self.safety.as_mut() {
+            s.supervise(sensors, cmd, trace.as_deref_mut());
+        }
         let p = &self.setup.parts;
         let g = &self.setup.geometry;
         let theta = state.q[p.limb];
@@ -328,28 +346,34 @@ impl Plant for RomresPlant<'_> {
     ) {
         let setup = self.setup;
         let p = &setup.parts;
+        if let Some(s) = self.safety.as_ref() {
+            self.slip = [0, 1].map(|i| s.cable_rest(i, t_s, 0.0));
+        }
         let rest = self.rest(&state.q);
         self.set_stiffness(&rest);
         let mut applied = [CableState::default(); 2];
         if setup.file.cables.attached {
             for i in 0..2 {
-                applied[i] = self.cables[i].apply(world, rest[i]);
+                if self.slip[i].is_some() {
+                    applied[i] = self.cables[i].apply(world, rest[i]);
+                }
             }
         }
+        let (motor_nm, drive_rate) = self.drives(state, t_s);
         // Gravity along the elevators (the rig's y), m/s²: −g, or +g with the rig turned over.
         let g = setup.gravity_mps2[1];
         let tau_s = setup.file.elevators.servo_time_constant_s;
         for i in 0..2 {
             // The pulleys' friction is the URDF's, which the engine applies.
-            world.apply_joint_effort(p.pulley[i], self.motor_nm[i]);
+            world.apply_joint_effort(p.pulley[i], motor_nm[i]);
             // The ideal drive: the carriage's weight, the cable's pull on it, and what brings
             // it to the commanded rate within tau_s.
             let cable_up = applied[i].tension_n * applied[i].direction[1];
             let m = setup.elevator_mass_kg[i];
             let force =
-                m * (-g + (self.drive_rate[i] - state.qd[p.elevator[i]]) / tau_s) - cable_up;
+                m * (-g + (drive_rate[i] - state.qd[p.elevator[i]]) / tau_s) - cable_up;
             world.apply_joint_effort(p.elevator[i], force);
-            self.loads.motor_nm[i] = self.motor_nm[i];
+            self.loads.motor_nm[i] = motor_nm[i];
             self.loads.drive_n[i] = force;
             let u = applied[i].direction;
             self.loads.cable_on_splint_n[i] =
@@ -373,6 +397,10 @@ impl Plant for RomresPlant<'_> {
         }
         self.loads.patient_n = self.patient_n;
         self.body_torque(world, state, t_s);
+        if let Some(s) = self.safety.as_mut() {
+            let tension = [applied[0].tension_n, applied[1].tension_n];
+            s.after_actuate(world, p.limb, state.q[p.limb], tension, motor_nm, t_s);
+        }
         if let Some(log) = self.log.as_mut().filter(|l| step >= l.from_step) {
             if log.steps.is_empty() {
                 log.start = (state.q.clone(), state.qd.clone());
@@ -540,6 +568,9 @@ impl Setup {
             step_start: None,
             direction: 1.0,
             body: self.patient_state(&q0),
+            safety: (self.safety.as_ref())
+                .map(|p| super::safety::RomresSafety::new(p.start(seed), self.schedule.dt_s)),
+            slip: [Some(0.0); 2],
         };
         if self.patient.is_some() {
             let c = &self.file.controller;
@@ -581,7 +612,10 @@ impl Setup {
             trace,
             sink,
         )?;
-        let metrics = plant.acc.finish();
+        let mut metrics = plant.acc.finish();
+        if let Some(s) = plant.safety.as_ref() {
+            s.safety.finish(&mut metrics);
+        }
         Ok((
             RunOutput::from_outcome(
                 &self.file.scenario,

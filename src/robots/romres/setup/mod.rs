@@ -71,6 +71,8 @@ pub struct Setup {
     pub gravity_mps2: [f64; 2],
     /// The patient layer's model of `[limb]`'s joint (`[patient]`), if it asks for anything.
     pub patient: Option<crate::human::patient::PatientModel>,
+    /// The scenario's faults and supervisor (`[[fault]]`, `[supervisor]`), if it has either.
+    pub safety: Option<crate::safety::Plan>,
 }
 
 impl Setup {
@@ -122,7 +124,9 @@ impl Setup {
         let patient = limb::patient_model(scenario, &file, limb.as_ref())?;
         let controller = controller_settings(&file, geometry, travel_m);
         let g = file.physics.gravity_mps2;
+        let safety = super::safety::plan(scenario, &file)?;
         Ok(Self {
+            safety,
             gravity_mps2: limb.as_ref().map_or([0.0, -g], |l| l.gravity_mps2(g)),
             limb,
             patient,
