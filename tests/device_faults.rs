@@ -187,7 +187,9 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
 /// What the supervisor cannot prevent, named in the README: the matrix's exceptions (a
 /// drifting encoder no other sensor contradicts; the patient's own jerk, which the robot's
 /// stop does not stop; the six-bar's harm done within the first periods of a stuck encoder or
-/// a sign flip, before any check can see it).
+/// a sign flip, before any check can see it; ROMRES's limb falling when a cable snaps or goes
+/// slack, which no brake of the other cable can hold, and the tension a stuck pulley encoder
+/// winds up, 1-3 N past the limit by the time the brake holds the pulley).
 fn unseen(robot: &str, kind: FaultKind) -> bool {
     matches!(
         (robot, kind),
@@ -195,10 +197,20 @@ fn unseen(robot: &str, kind: FaultKind) -> bool {
             "cable_leg",
             FaultKind::EncoderDrift | FaultKind::Jerk | FaultKind::Spasm
         ) | ("sixbar", FaultKind::SignFlip | FaultKind::EncoderStuck)
+            | (
+                "romres",
+                FaultKind::CableSnap | FaultKind::CableSlack | FaultKind::EncoderStuck
+            )
     )
 }
 
-fn check_matrix(file: &str, overrides: &[&str], onsets: &[f64]) {
+/// The matrices on and off; with `more_unsafe_off`, off must end unsafe in more cases.
+fn check_matrix(
+    file: &str,
+    overrides: &[&str],
+    onsets: &[f64],
+    more_unsafe_off: bool,
+) -> (Vec<matrix::Row>, Vec<matrix::Row>) {
     let base = scenario(file, overrides);
     let robot = base.meta.robot.clone();
     let on = matrix::run(&base, true, onsets, 2).unwrap();
@@ -242,14 +254,15 @@ fn check_matrix(file: &str, overrides: &[&str], onsets: &[f64]) {
         .filter(|r| r.get("ended_safe") != Some(1.0))
         .count();
     assert!(
-        unsafe_off > unsafe_on,
+        !more_unsafe_off || unsafe_off > unsafe_on,
         "{robot}: off {unsafe_off} unsafe cases (worst excursion {worst} deg), on {unsafe_on}"
     );
+    (on, off)
 }
 
 #[test]
 fn the_cable_legs_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_harm() {
-    check_matrix(LEG, &["scenario.duration_s=8.0"], &[5.5]);
+    check_matrix(LEG, &["scenario.duration_s=8.0"], &[5.5], true);
 }
 
 #[test]
@@ -258,16 +271,18 @@ fn the_sixbars_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_har
         "scenarios/sixbar_passive.toml",
         &["scenario.duration_s=8.0"],
         &[5.5],
+        true,
     );
 }
 
 #[test]
 fn faults_are_deterministic() {
-    for file in [
-        "scenarios/cable_leg_cable_snap.toml",
-        "scenarios/sixbar_encoder_stuck.toml",
+    for (file, duration) in [
+        ("scenarios/cable_leg_cable_snap.toml", "10.5"),
+        ("scenarios/sixbar_encoder_stuck.toml", "10.5"),
+        (ROMRES_LOSS, "21.0"),
     ] {
-        let s = scenario(file, &["scenario.duration_s=10.5"]);
+        let s = scenario(file, &[&format!("scenario.duration_s={duration}")]);
         let a = rehabsim::robots::simulate(&s, false).unwrap();
         let b = rehabsim::robots::simulate(&s, false).unwrap();
         assert_eq!(a.metrics, b.metrics, "{file}");
@@ -280,4 +295,83 @@ fn a_scenario_without_faults_or_supervisor_reports_no_safety_metrics() {
     let o =
         rehabsim::robots::simulate(&scenario(LEG, &["scenario.duration_s=3.0"]), false).unwrap();
     assert!(o.metrics.get("safety.excursion_deg").is_none());
+}
+
+const ROMRES_LOSS: &str = "scenarios/romres_pulley_torque_loss.toml";
+
+fn at(o: &rehabsim::robots::RunOutput, csv: &str, t_s: f64) -> f64 {
+    let k = o
+        .trace
+        .time_s
+        .iter()
+        .position(|t| *t >= t_s - 1e-9)
+        .unwrap();
+    common::series(o, csv)[k]
+}
+
+#[test]
+fn a_romres_pulley_motors_torque_loss_unwinds_its_pulley_and_the_brakes_hold_the_limb() {
+    let base = scenario(ROMRES_LOSS, &["scenario.duration_s=24.0"]);
+    let healthy =
+        rehabsim::robots::simulate(&matrix::variant(&base, false, None).unwrap(), true).unwrap();
+    let off = scenario(
+        ROMRES_LOSS,
+        &["scenario.duration_s=24.0", "supervisor.enabled=false"],
+    );
+    let off = rehabsim::robots::simulate(&off, true).unwrap();
+    let on = rehabsim::robots::simulate(&base, true).unwrap();
+    let onset = 20.0;
+    let k0 = healthy
+        .trace
+        .time_s
+        .iter()
+        .position(|t| *t >= onset)
+        .unwrap();
+    for csv in ["pulley1_actual_rad", "load_cell1_n", "limb_actual_deg"] {
+        assert_eq!(
+            &common::series(&off, csv)[..k0],
+            &common::series(&healthy, csv)[..k0],
+            "{csv} before the onset"
+        );
+    }
+    // Without its torque, pulley 1 pays its cable out under the tension (about 40 N on an
+    // 8.3 mm radius): the cables go slack within 0.1 s, the exercise stops.
+    let paid = at(&healthy, "pulley1_actual_rad", 20.1) - at(&off, "pulley1_actual_rad", 20.1);
+    assert!(paid > 0.5, "pulley 1 unwound {paid} rad");
+    assert!(at(&off, "load_cell1_n", 20.1) < 10.0);
+    assert!(at(&healthy, "load_cell1_n", 20.1) > 30.0);
+    // With the supervisor the brakes hold both pulleys: the cables stay taut, the limb still.
+    let m = |k: &str| on.metrics.get(k).unwrap();
+    let detected = m("safety.detected_s");
+    assert!(
+        (onset..onset + 0.05).contains(&detected),
+        "detected at {detected} s"
+    );
+    assert!(m("safety.safe_state_s") - detected <= 0.1 + 1e-9);
+    assert!(m("safety.excursion_deg") <= 5.0);
+    assert_eq!(m("safety.ended_safe"), 1.0);
+    assert!(at(&on, "load_cell1_n", 23.0) > 15.0);
+    let held = at(&on, "limb_actual_deg", 23.9) - at(&on, "limb_actual_deg", onset);
+    assert!(held.abs() < 0.5, "the braked limb moved {held} deg");
+}
+
+#[test]
+fn romres_supervisor_keeps_the_limb_safe_and_without_it_the_matrix_shows_harm() {
+    // At the passive exercise's pace (0.8 deg/s) ROMRES's own controller keeps the limb in
+    // its range through every fault it can (the same three cases end unsafe on and off); the
+    // harm the supervisor prevents is the tension a stuck pulley encoder winds up.
+    let (on, off) = check_matrix(ROMRES_LOSS, &["scenario.duration_s=24.0"], &[20.5], false);
+    let force = |rows: &[matrix::Row]| {
+        let r = rows
+            .iter()
+            .find(|r| r.kind == FaultKind::EncoderStuck)
+            .unwrap();
+        r.get("peak_interaction_force_n").unwrap()
+    };
+    let (f_on, f_off) = (force(&on), force(&off));
+    assert!(f_on < 155.0, "stuck encoder, supervisor on: {f_on} N");
+    assert!(
+        f_off > f_on + 50.0,
+        "stuck encoder: {f_off} N off, {f_on} N on"
+    );
 }

@@ -181,7 +181,10 @@ mod tests {
                     worst = worst.max((p.capacity() - (1.0 - m_f)).abs());
                 }
             }
-            assert!(worst < 2e-3, "{joint:?} holding {tl}: RC off its ODE solution by {worst}");
+            assert!(
+                worst < 2e-3,
+                "{joint:?} holding {tl}: RC off its ODE solution by {worst}"
+            );
             let m_f1 = p.fatigued;
             assert!(m_f1 > 0.05, "{joint:?}: the hold tired nothing ({m_f1})");
             let mut worst = 0.0f64;
@@ -193,7 +196,10 @@ mod tests {
                     worst = worst.max((p.capacity() - rc).abs());
                 }
             }
-            assert!(worst < 2e-3, "{joint:?} at rest: RC off its ODE solution by {worst}");
+            assert!(
+                worst < 2e-3,
+                "{joint:?} at rest: RC off its ODE solution by {worst}"
+            );
         }
     }
 }

@@ -134,9 +134,7 @@ impl RomresSafety {
     pub fn supervise(&mut self, s: &Sensors, cmd: &Command, trace: Option<&mut Trace>) {
         self.state = cmd.state.name();
         let rates = match self.last {
-            Some((t, q)) if s.t_s > t => {
-                [0, 1].map(|i| (s.pulley_rad[i] - q[i]) / (s.t_s - t))
-            }
+            Some((t, q)) if s.t_s > t => [0, 1].map(|i| (s.pulley_rad[i] - q[i]) / (s.t_s - t)),
             _ => [0.0; 2],
         };
         self.last = Some((s.t_s, s.pulley_rad));

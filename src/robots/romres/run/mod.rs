@@ -370,8 +370,7 @@ impl Plant for RomresPlant<'_> {
             // it to the commanded rate within tau_s.
             let cable_up = applied[i].tension_n * applied[i].direction[1];
             let m = setup.elevator_mass_kg[i];
-            let force =
-                m * (-g + (drive_rate[i] - state.qd[p.elevator[i]]) / tau_s) - cable_up;
+            let force = m * (-g + (drive_rate[i] - state.qd[p.elevator[i]]) / tau_s) - cable_up;
             world.apply_joint_effort(p.elevator[i], force);
             self.loads.motor_nm[i] = motor_nm[i];
             self.loads.drive_n[i] = force;
