@@ -457,6 +457,24 @@ impl RomresPlant<'_> {
 }
 
 impl Setup {
+    /// The dummy's scripted pushes, not yet signed.
+    fn pushes(&self) -> Vec<Pushing> {
+        let scripted = self.file.scripted.push.iter();
+        scripted
+            .map(|push| Pushing {
+                push: AppliedPush {
+                    start_s: push.start_s,
+                    end_s: push.start_s + push.duration_s,
+                    assist: None,
+                },
+                force_n: push.force_n,
+                along_motion: push.along_motion,
+                sign: None,
+                fall_s: push.fall_s,
+            })
+            .collect()
+    }
+
     /// Runs the scenario.
     pub fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         let (out, _) = self.simulate(keep_trace || sink.is_some(), sink, None)?;
@@ -509,23 +527,7 @@ impl Setup {
         let seed = self.file.scenario.seed;
         let period = self.schedule.dt_s * self.schedule.steps_per_control as f64;
         let delay = (self.file.sensors.inclinometer_delay_s / period).round() as usize;
-        let pushes: Vec<Pushing> = self
-            .file
-            .scripted
-            .push
-            .iter()
-            .map(|push| Pushing {
-                push: AppliedPush {
-                    start_s: push.start_s,
-                    end_s: push.start_s + push.duration_s,
-                    assist: None,
-                },
-                force_n: push.force_n,
-                along_motion: push.along_motion,
-                sign: None,
-                fall_s: push.fall_s,
-            })
-            .collect();
+        let pushes = self.pushes();
         let (rec, trace) = match keep_trace {
             true => {
                 let (r, t) = Recorder::declare(self);
