@@ -236,37 +236,8 @@ impl Default for MetricsSection {
     }
 }
 
-/// `[subject]`: the person in the robot (its presence straps a leg in).
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SubjectSection {
-    /// Body mass, kg.
-    pub mass_kg: f64,
-    /// Stature, m (the linkage's thigh link was made for 1.75 m).
-    pub height_m: f64,
-    /// `male` or `female` (de Leva's rows).
-    pub sex: SexKey,
-}
-
-impl Default for SubjectSection {
-    fn default() -> Self {
-        SubjectSection {
-            mass_kg: 75.0,
-            height_m: 1.75,
-            sex: SexKey::Male,
-        }
-    }
-}
-
-/// The sex of the tables' rows.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SexKey {
-    /// Male.
-    Male,
-    /// Female.
-    Female,
-}
+/// `[subject]`: the person in the robot (its presence straps a leg in; the shared section).
+pub use crate::human::anthropometry::SubjectSection;
 
 /// `[human]`: what the subject does.
 #[derive(Clone, Debug, Deserialize)]

@@ -12,13 +12,13 @@
 //! a phase behind the right's ([`LegSide`]).
 
 use super::config::{
-    BraceSpec, BracesSection, HumanSection, InitialSection, Reference, SexKey, SubjectSection,
+    BraceSpec, BracesSection, HumanSection, InitialSection, Reference, SubjectSection,
 };
 use super::gait::Gait;
 use super::geometry::{angle_from_vertical, on_link, Kinematics, Pose, LINKS, P2};
 use super::model::Linkage;
 use crate::error::{Error, Result};
-use crate::human::anthropometry::{Sex, HEIGHT_RANGE_M, MASS_RANGE_KG};
+use crate::human::anthropometry::{HEIGHT_RANGE_M, MASS_RANGE_KG};
 use crate::human::leg::{Leg, Periodic, Walker};
 use crate::human::resistive::ResistiveParams;
 use crate::model::{Frame, PlanarModel, Pose2};
@@ -350,11 +350,7 @@ fn leg_of(scenario: &Scenario, subject: &SubjectSection) -> Result<Leg> {
             ));
         }
     }
-    let sex = match subject.sex {
-        SexKey::Male => Sex::Male,
-        SexKey::Female => Sex::Female,
-    };
-    Leg::of_subject(subject.mass_kg, subject.height_m, sex, keys)
+    Leg::of_subject(subject.mass_kg, subject.height_m, subject.sex, keys)
         .map_err(|e| scenario.error_at("subject", e.to_string()))
 }
 

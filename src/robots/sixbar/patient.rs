@@ -26,7 +26,7 @@
 //! rise, and the Pearson correlation over cycles between each cycle's mean assistance and its
 //! mean lost capacity 1 − RC (absent where either does not vary).
 
-use super::config::{SexKey, SixbarFile};
+use super::config::SixbarFile;
 use crate::error::Result;
 use crate::human::anthropometry::Sex;
 use crate::human::leg::{resistive_torques, Walker};
@@ -75,10 +75,7 @@ pub fn resolve(
     let subject = Subject {
         mass_kg: subject.mass_kg,
         height_m: subject.height_m,
-        sex: match subject.sex {
-            SexKey::Male => Sex::Male,
-            SexKey::Female => Sex::Female,
-        },
+        sex: subject.sex,
     };
     let model = PatientModel::resolve(scenario, p, ROBOT, &JOINTS, subject)?;
     let this_leg = match (side, p.side) {

@@ -72,37 +72,9 @@ pub struct StretchTestFile {
     pub reference: BTreeMap<String, f64>,
 }
 
-/// `[subject]`: the person whose limb is stretched.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SubjectSection {
-    /// Body mass, kg (default 75).
-    pub mass_kg: f64,
-    /// Stature, m (default 1.75).
-    pub height_m: f64,
-    /// `male` (default) or `female`: de Leva's rows.
-    pub sex: SexKey,
-}
-
-impl Default for SubjectSection {
-    fn default() -> Self {
-        Self {
-            mass_kg: 75.0,
-            height_m: 1.75,
-            sex: SexKey::Male,
-        }
-    }
-}
-
-/// The sex of the anthropometric tables' rows.
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SexKey {
-    /// Male.
-    Male,
-    /// Female.
-    Female,
-}
+/// `[subject]`: the person whose limb is stretched (the shared section: a 75 kg, 1.75 m man by
+/// default).
+pub use crate::human::anthropometry::SubjectSection;
 
 /// `[limb]`: which joint the test moves.
 #[derive(Clone, Debug, Deserialize)]

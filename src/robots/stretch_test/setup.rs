@@ -1,12 +1,12 @@
 //! A stretch-test scenario loaded and checked: the subject's limb and its URDF, the patient,
 //! the profile and the run's settings.
 
-use super::config::{Posture, SexKey, StretchTestFile};
+use super::config::{Posture, StretchTestFile};
 use super::controller::{ControllerSettings, LimbModel};
 use super::protocol::{ProfileSettings, Protocol};
 use crate::cosim::{tracking, Schedule};
 use crate::error::Result;
-use crate::human::anthropometry::{Sex, HEIGHT_RANGE_M, MASS_RANGE_KG};
+use crate::human::anthropometry::{HEIGHT_RANGE_M, MASS_RANGE_KG};
 use crate::human::limb::{Limb, LimbJoint, UrdfNames};
 use crate::human::patient::config::MuscleGroup;
 use crate::human::patient::{reflex, PatientModel, Subject};
@@ -187,17 +187,13 @@ fn subject_limb(
         0.0..150.0,
         "a flexion of the held joint (deg)",
     )?;
-    let sex = match s.sex {
-        SexKey::Male => Sex::Male,
-        SexKey::Female => Sex::Female,
-    };
-    let limb = Limb::of_subject(joint, sex, s.mass_kg, s.height_m, file.limb.held_deg)?;
+    let limb = Limb::of_subject(joint, s.sex, s.mass_kg, s.height_m, file.limb.held_deg)?;
     Ok((
         limb,
         Subject {
             mass_kg: s.mass_kg,
             height_m: s.height_m,
-            sex,
+            sex: s.sex,
         },
     ))
 }
