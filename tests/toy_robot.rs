@@ -296,7 +296,7 @@ impl Prepared for ToySetup {
             reference: &self.file.reference,
         }
     }
-    fn metric_names(&self) -> Vec<String> {
+    fn own_metric_names(&self) -> Vec<String> {
         let t = TrackingErrors::new(vec![Channel::length_mm("lift")], 1.5);
         let mut m = Metrics::default();
         t.write(&mut m);

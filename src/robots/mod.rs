@@ -158,9 +158,17 @@ pub trait Prepared: Send + Sync {
         published(self.common().reference)
     }
 
-    /// The keys of the metrics a run reports (flattened as in the tables, `key.name` for a
+    /// The keys of the robot's own metrics (flattened as in the tables, `key.name` for a
     /// per-name metric), known before the run.
-    fn metric_names(&self) -> Vec<String>;
+    fn own_metric_names(&self) -> Vec<String>;
+
+    /// The keys of every metric a run reports: the robot's own, then the supervisor's and the
+    /// faults' (`safety.*`) when the scenario has them.
+    fn metric_names(&self) -> Vec<String> {
+        let mut names = self.own_metric_names();
+        names.extend(crate::safety::metric_names(self.safety()));
+        names
+    }
 
     /// Runs the scenario, keeping the trace when `keep_trace` or a `sink` is given; the sink
     /// receives it in blocks while the run goes.

@@ -69,15 +69,13 @@ impl Prepared for Setup {
         }
     }
 
-    fn metric_names(&self) -> Vec<String> {
-        let mut names: Vec<String> = metrics::Accumulator::new(self)
+    fn own_metric_names(&self) -> Vec<String> {
+        metrics::Accumulator::new(self)
             .finish(self)
             .rows()
             .into_iter()
             .map(|(k, _)| k)
-            .collect();
-        names.extend(crate::safety::metric_names(self.safety.as_ref()));
-        names
+            .collect()
     }
 
     fn safety(&self) -> Option<&crate::safety::Plan> {

@@ -43,7 +43,7 @@ impl Prepared for Setup {
             reference: &self.file.reference,
         }
     }
-    fn metric_names(&self) -> Vec<String> {
+    fn own_metric_names(&self) -> Vec<String> {
         let mut m = Metrics::default();
         run::accumulators(self).write(&mut m);
         m.rows().into_iter().map(|(k, _)| k).collect()

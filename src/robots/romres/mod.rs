@@ -54,10 +54,8 @@ impl Prepared for Setup {
         }
     }
 
-    fn metric_names(&self) -> Vec<String> {
-        let mut names = metrics::names(&self.file, self.patient.is_some());
-        names.extend(crate::safety::metric_names(self.safety.as_ref()));
-        names
+    fn own_metric_names(&self) -> Vec<String> {
+        metrics::names(&self.file, self.patient.is_some())
     }
 
     fn safety(&self) -> Option<&crate::safety::Plan> {

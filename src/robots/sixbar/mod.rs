@@ -83,7 +83,7 @@ impl Prepared for Setup {
         }
     }
 
-    fn metric_names(&self) -> Vec<String> {
+    fn own_metric_names(&self) -> Vec<String> {
         let (human, estimator) = (self.human.is_some(), self.estimator.is_some());
         let mut names = match self.left {
             None => metrics::metric_names(human, estimator),
@@ -92,7 +92,6 @@ impl Prepared for Setup {
         if self.has_patient() {
             names.extend(patient::METRICS.iter().map(|k| k.to_string()));
         }
-        names.extend(crate::safety::metric_names(self.safety.as_ref()));
         names
     }
 

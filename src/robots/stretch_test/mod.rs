@@ -55,7 +55,7 @@ impl Prepared for Setup {
         }
     }
 
-    fn metric_names(&self) -> Vec<String> {
+    fn own_metric_names(&self) -> Vec<String> {
         metrics::Accumulator::new(self)
             .finish()
             .rows()
