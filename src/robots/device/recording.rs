@@ -1,9 +1,13 @@
 //! The device's recording: the bodies drawn from the URDF (a strip from each joint to its
 //! child's joints and frames), the human arm, the controlled coordinates against their
-//! reference, the actuators' efforts and the interaction force.
+//! reference, the actuators' efforts and the interaction force; and, logged once, what never
+//! moves: the ground pivots and, for a task-space controller, the handle's desired path (with a
+//! protocol's targets), which also give the view its extent.
 
+use super::controller::Law;
 use super::setup::Setup;
-use crate::trace::{style, GeometryKind, Layout, SeriesId, Trace, TrackId};
+use crate::trace::style::{self, rgb};
+use crate::trace::{GeometryKind, Layout, SeriesId, StaticPoints, StaticStrips, Trace, TrackId};
 
 /// The trace's series and tracks.
 pub struct Ids {
@@ -50,6 +54,79 @@ pub fn segments(setup: &Setup) -> Vec<Segment> {
     out
 }
 
+/// The human arm's colour (the device's bodies are blue).
+const HUMAN: u32 = rgb(230, 170, 120);
+
+/// Whether `link` belongs to the human arm's tree (its chain ends at the shoulder's root).
+fn is_human(setup: &Setup, link: usize) -> bool {
+    let Some(h) = &setup.human else {
+        return false;
+    };
+    let m = &setup.model;
+    let mut l = link;
+    while let Some(j) = m.links[l].parent_joint {
+        l = m.joints[j].parent;
+    }
+    l == m.joints[h.shoulder_joint].parent
+}
+
+/// The ground pivots: every joint whose parent is a fixed root, at its place in the world,
+/// labelled with the joint's name.
+pub fn ground_pivots(setup: &Setup) -> (Vec<[f64; 2]>, Vec<String>) {
+    let m = &setup.model;
+    m.joints
+        .iter()
+        .filter(|j| m.links[j.parent].parent_joint.is_none())
+        .map(|j| (j.parent_from_joint.translation, j.name.clone()))
+        .unzip()
+}
+
+/// What never moves: the ground pivots, and for a task-space law the handle's desired path
+/// over the run (and a minimum-jerk path's waypoints: a protocol's centre and targets).
+pub fn statics(setup: &Setup, trace: &mut Trace) {
+    let (points, labels) = ground_pivots(setup);
+    trace.statics.push(StaticPoints {
+        path: "device/ground".into(),
+        points,
+        labels,
+        color: style::DARK_GREY,
+        radius_m: 0.012,
+    });
+    let c = &setup.controller;
+    if !matches!(c.law, Law::Task { .. }) {
+        return;
+    }
+    let until = c
+        .trajectory
+        .duration_s()
+        .max(setup.file.scenario.duration_s);
+    let n = 2000;
+    let path: Vec<[f64; 2]> = (0..=n)
+        .map(|k| c.trajectory.at(until * k as f64 / n as f64).x)
+        .filter(|x| x.len() == 2)
+        .map(|x| [x[0], x[1]])
+        .collect();
+    if path.is_empty() {
+        return;
+    }
+    trace.static_strips.push(StaticStrips {
+        path: "device/desired_path".into(),
+        strips: vec![path],
+        color: rgb(170, 170, 170),
+        radius_m: 0.002,
+    });
+    let targets = c.trajectory.waypoints();
+    if !targets.is_empty() {
+        trace.statics.push(StaticPoints {
+            path: "device/targets".into(),
+            labels: Vec::new(),
+            points: targets,
+            color: style::ORANGE,
+            radius_m: 0.008,
+        });
+    }
+}
+
 /// Declares the trace and its layout.
 pub fn declare(setup: &Setup, trace: &mut Trace, names: &[(String, String)]) -> Ids {
     let coords = names
@@ -89,15 +166,21 @@ pub fn declare(setup: &Setup, trace: &mut Trace, names: &[(String, String)]) -> 
         .human
         .as_ref()
         .map(|_| trace.add_plot_series("interaction_n", "n", "brace", "", style::RED));
+    statics(setup, trace);
     let segments = segments(setup);
+    let n = segments.len().max(1);
+    let colours: Vec<u32> = (0..n)
+        .map(|k| match segments.get(k) {
+            Some(&((link, _), _)) if is_human(setup, link) => HUMAN,
+            _ => style::BLUE,
+        })
+        .collect();
     let body = trace.add_track(
         "device/bodies",
-        GeometryKind::Strip {
-            strips: segments.len().max(1),
-        },
-        2 * segments.len().max(1),
-        &vec![style::BLUE; segments.len().max(1)],
-        &vec![0.008; segments.len().max(1)],
+        GeometryKind::Strip { strips: n },
+        2 * n,
+        &colours,
+        &vec![0.008; n],
     );
     let mut plots: Vec<Layout> = names
         .iter()

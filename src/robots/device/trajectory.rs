@@ -211,6 +211,22 @@ impl Trajectory {
         })
     }
 
+    /// A minimum-jerk trajectory's distinct points in a plane (a protocol's centre and targets),
+    /// in order of first visit; empty for any other trajectory.
+    pub fn waypoints(&self) -> Vec<[f64; 2]> {
+        let Trajectory::MinimumJerk { points, .. } = self else {
+            return Vec::new();
+        };
+        let mut out: Vec<[f64; 2]> = Vec::new();
+        for p in points.iter().filter(|p| p.len() == 2) {
+            let q = [p[0], p[1]];
+            if !out.iter().any(|o| (o[0] - q[0]).hypot(o[1] - q[1]) < 1e-9) {
+                out.push(q);
+            }
+        }
+        out
+    }
+
     /// Time the whole trajectory takes, s (0 for an endless one).
     pub fn duration_s(&self) -> f64 {
         match self {
