@@ -1,23 +1,30 @@
 //! One FMU instance: its state machine (instantiated, initialising, stepping, terminated), its
-//! values, and the worker thread that runs the robot's loop in lockstep with `doStep`.
+//! values, and the run of the robot's loop in lockstep with `doStep`.
 //!
-//! The worker runs the scenario's normal loop ([`crate::cosim::run`]); at a control instant
-//! it sends the outputs (sensors, then truth) to the instance and waits for the next message:
-//! the inputs and the number of control periods `h / period` of a `doStep(h)` to hold them
-//! for (one round trip per `doStep`), or the end. Two
-//! instances share nothing: each has its own scenario, prepared robot, thread, channels and
-//! tap (the tap is thread-local), and the library keeps no global state a run writes.
-//! Every misuse is an `Err` with a message naming the variable or the call, never a panic.
+//! The run is the scenario's normal loop ([`crate::cosim::run`]) in a coroutine of its own (a
+//! stack of its own on the host's thread, `corosensei`): at a control instant it hands the
+//! outputs (sensors, then truth) to the instance and is suspended until the next `doStep`
+//! resumes it with the inputs and the number of control periods `h / period` to hold them for,
+//! or with the end. A `doStep` is a switch of stacks there and back (no thread, no wake-up;
+//! with one thread per instance, two wake-ups per `doStep` cost a third of the work of a
+//! control period on a virtual machine). The instance is therefore stepped on the thread that
+//! started its run (`fmi2ExitInitializationMode`); a call from another thread is an error.
+//! Two instances share nothing: each has its own scenario, prepared robot, coroutine and tap
+//! (taken out of the thread's slot while its run is suspended), and the library keeps no
+//! global state a run writes. Every misuse is an `Err` with a message naming the variable or
+//! the call, never a panic.
 
 use super::{Causality, Layout, Mode, Port, MANIFEST};
 use crate::cosim::{tap, Flow};
 use crate::robots::{Prepared, RunOutput};
 use crate::scenario::Scenario;
+use corosensei::stack::DefaultStack;
+use corosensei::{Coroutine, CoroutineResult, Yielder};
 use std::cell::{Cell, RefCell};
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
 use std::rc::Rc;
-use std::sync::mpsc::{channel, Receiver, Sender};
-use std::thread::JoinHandle;
+use std::thread::ThreadId;
 
 /// What an instance's function returns, as FMI's `fmi2Status`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,37 +77,74 @@ enum Phase {
     Terminated,
 }
 
-/// A message to the worker.
+/// What a resume of the run brings it.
 enum Go {
     /// Run this many control periods with these inputs (held).
     Step(Vec<f64>, u64),
+    /// End the run at its next control instant.
+    Stop,
 }
 
-/// A control instant's outputs from the worker.
+/// A control instant's outputs from the run.
 struct Instant {
     t_s: f64,
     values: Vec<f64>,
 }
 
+type RunResult = crate::error::Result<RunOutput>;
+
+/// The run's stack, bytes: mapped, and touched only as deep as the loop goes (rapier's solver
+/// and the recording use well under a megabyte); the rest is never committed.
+const STACK_BYTES: usize = 16 << 20;
+
+/// The run of an instance: the loop in its coroutine, the thread that steps it, and its
+/// output once it has returned.
 struct Worker {
-    to: Option<Sender<Go>>,
-    from: Receiver<Instant>,
-    handle: Option<JoinHandle<crate::error::Result<RunOutput>>>,
+    run: Option<Coroutine<Go, Instant, RunResult, DefaultStack>>,
+    thread: ThreadId,
+    out: Option<Result<RunOutput, String>>,
 }
 
 impl Worker {
-    /// Ends the run (the worker stops at its next control instant) and returns its output.
-    fn finish(&mut self) -> Result<Option<RunOutput>, String> {
-        self.to = None;
-        let Some(h) = self.handle.take() else {
+    /// The run of `prepared` in `mode`, not yet started.
+    fn new(prepared: Box<dyn Prepared>, mode: Mode, keep_trace: bool) -> Result<Worker, String> {
+        let stack = DefaultStack::new(STACK_BYTES)
+            .map_err(|e| format!("cannot map the simulation's stack: {e}"))?;
+        let run = Coroutine::with_stack(stack, move |y: &Yielder<Go, Instant>, _: Go| {
+            work(prepared, mode, keep_trace, y)
+        });
+        Ok(Worker {
+            run: Some(run),
+            thread: std::thread::current().id(),
+            out: None,
+        })
+    }
+
+    /// Resumes the run with `go`: its next control instant, or `None` once it has returned
+    /// (its output kept for [`Worker::finish`]).
+    fn resume(&mut self, go: Go) -> Result<Option<Instant>, String> {
+        if std::thread::current().id() != self.thread {
+            return Err("called from another thread than fmi2ExitInitializationMode's: an instance's run is stepped on the thread that started it".into());
+        }
+        let Some(run) = self.run.as_mut() else {
             return Ok(None);
         };
-        while self.from.try_recv().is_ok() {}
-        match h.join() {
-            Ok(Ok(out)) => Ok(Some(out)),
-            Ok(Err(e)) => Err(e.to_string()),
-            Err(_) => Err("the simulation thread panicked".into()),
+        let out = match catch_unwind(AssertUnwindSafe(|| run.resume(go))) {
+            Ok(CoroutineResult::Yield(i)) => return Ok(Some(i)),
+            Ok(CoroutineResult::Return(r)) => r.map_err(|e| e.to_string()),
+            Err(_) => Err("the simulation panicked".into()),
+        };
+        self.run = None;
+        self.out = Some(out);
+        Ok(None)
+    }
+
+    /// Ends the run (it stops at its next control instant) and returns its output.
+    fn finish(&mut self) -> Result<Option<RunOutput>, String> {
+        while self.run.is_some() {
+            self.resume(Go::Stop)?;
         }
+        self.out.take().transpose()
     }
 }
 
@@ -241,20 +285,9 @@ impl Instance {
             ));
         }
         let keep_trace = !self.rrd.is_empty();
-        let (to_worker, from_host) = channel::<Go>();
-        let (to_host, from_worker) = channel::<Instant>();
-        let mode = self.layout.mode;
-        let handle = std::thread::Builder::new()
-            .name(format!("rehabsim-fmu-{}", scenario.meta.name))
-            .spawn(move || work(prepared, mode, keep_trace, to_host, from_host))
-            .map_err(|e| format!("cannot start the simulation thread: {e}"))?;
-        self.worker = Some(Worker {
-            to: Some(to_worker),
-            from: from_worker,
-            handle: Some(handle),
-        });
+        self.worker = Some(Worker::new(prepared, self.layout.mode, keep_trace)?);
         self.phase = Phase::Stepping;
-        self.receive()
+        self.advance(Go::Step(Vec::new(), 0))
     }
 
     fn input_values(&self) -> Vec<f64> {
@@ -265,20 +298,20 @@ impl Instance {
             .collect()
     }
 
-    /// Waits for the worker's next control instant and takes its outputs.
-    fn receive(&mut self) -> Result<(), String> {
+    /// Resumes the run with `go` to its next control instant and takes its outputs.
+    fn advance(&mut self, go: Go) -> Result<(), String> {
         let t = self.time_s();
         let Some(w) = self.worker.as_mut() else {
             return Err("no run".into());
         };
-        match w.from.recv() {
-            Ok(msg) => {
+        match w.resume(go)? {
+            Some(msg) => {
                 let first = self.layout.refs(Causality::Input).len();
                 self.values[first..first + msg.values.len()].copy_from_slice(&msg.values);
                 let _ = msg.t_s;
                 Ok(())
             }
-            Err(_) => {
+            None => {
                 let out = w.finish();
                 self.phase = Phase::Terminated;
                 Err(match out {
@@ -325,16 +358,7 @@ impl Instance {
             ));
         }
         let n = n.round() as u64;
-        let sent = self
-            .worker
-            .as_ref()
-            .and_then(|w| w.to.as_ref())
-            .map(|to| to.send(Go::Step(self.input_values(), n)).is_ok());
-        if sent != Some(true) {
-            // The worker has ended; receive() says why.
-            return self.receive();
-        }
-        self.receive()?;
+        self.advance(Go::Step(self.input_values(), n))?;
         self.instants += n;
         Ok(())
     }
@@ -460,50 +484,62 @@ impl Drop for Instance {
     }
 }
 
-/// The worker's port: outputs then truth out, the next period's inputs back.
-struct ChannelPort {
-    to_host: Sender<Instant>,
-    from_host: Receiver<Go>,
+/// The run's port: outputs then truth out to the instance, the next period's inputs back,
+/// through the coroutine's suspension.
+struct CoroPort {
+    /// The coroutine's yielder.
+    yielder: *const Yielder<Go, Instant>,
     /// The host's inputs, held, and the control instants still to pass with them before the
-    /// next exchange (a `doStep` of several periods is one round trip).
+    /// next exchange (a `doStep` of several periods is one suspension).
     held: Vec<f64>,
     remaining: u64,
     truth: Rc<RefCell<(f64, Vec<f64>)>>,
     stopped: Rc<Cell<bool>>,
 }
 
-impl ChannelPort {
-    /// Sends `values` then `truth`; `Some(inputs)` for the next period, `None` at the end.
+impl CoroPort {
+    /// Hands `values` then `truth` to the instance; `Some(inputs)` for the next period, `None`
+    /// at the end.
     fn exchange_values(&mut self, values: &[f64]) -> Option<&[f64]> {
         if self.remaining > 0 {
             self.remaining -= 1;
             return Some(&self.held);
         }
-        let (t_s, truth) = &*self.truth.borrow();
-        let mut all = values.to_vec();
-        all.extend_from_slice(truth);
-        if self
-            .to_host
-            .send(Instant {
+        let msg = {
+            let (t_s, truth) = &*self.truth.borrow();
+            let mut all = values.to_vec();
+            all.extend_from_slice(truth);
+            Instant {
                 t_s: *t_s,
                 values: all,
-            })
-            .is_err()
-        {
-            return None;
-        }
-        match self.from_host.recv() {
-            Ok(Go::Step(u, n)) => {
+            }
+        };
+        // SAFETY: `yielder` is the reference the coroutine's body was given (`work`); the port
+        // lives in that body, in its frame or in the tap it installs, which `TapGuard` takes
+        // off before the body returns or unwinds, so the yielder outlives every use; and the
+        // port is only called from the loop, on the coroutine's own stack.
+        let yielder = unsafe { &*self.yielder };
+        match tap::without(|| yielder.suspend(msg)) {
+            Go::Step(u, n) => {
                 self.held = u;
                 self.remaining = n.saturating_sub(1);
                 Some(&self.held)
             }
-            Err(_) => None,
+            Go::Stop => None,
         }
     }
 }
 
-impl Port for ChannelPort {
+/// Takes the thread's tap off when the run's body returns or unwinds.
+struct TapGuard;
+
+impl Drop for TapGuard {
+    fn drop(&mut self) {
+        tap::remove();
+    }
+}
+
+impl Port for CoroPort {
     fn exchange(&mut self, outputs: &[f64], inputs: &mut [f64]) {
         if self.stopped.get() {
             return;
@@ -515,19 +551,18 @@ impl Port for ChannelPort {
     }
 }
 
-/// The worker thread: the scenario's loop with the FMU's tap, in `mode`.
+/// The run's body: the scenario's loop with the FMU's tap, in `mode`.
 fn work(
     prepared: Box<dyn Prepared>,
     mode: Mode,
     keep_trace: bool,
-    to_host: Sender<Instant>,
-    from_host: Receiver<Go>,
-) -> crate::error::Result<RunOutput> {
+    yielder: &Yielder<Go, Instant>,
+) -> RunResult {
+    let guard = TapGuard;
     let truth = Rc::new(RefCell::new((0.0, Vec::new())));
     let stopped = Rc::new(Cell::new(false));
-    let mut port = ChannelPort {
-        to_host,
-        from_host,
+    let mut port = CoroPort {
+        yielder,
         held: Vec::new(),
         remaining: 0,
         truth: truth.clone(),
@@ -562,7 +597,7 @@ fn work(
             prepared.run(keep_trace, None)
         }
     };
-    tap::remove();
+    drop(guard);
     out
 }
 

@@ -2,7 +2,7 @@
 //! tool (Simulink, OpenModelica, Dymola, FMPy), and the pieces the C functions of the `fmu/`
 //! crate call.
 //!
-//! An FMU instance runs the robot's normal loop ([`crate::cosim::run`]) on a worker thread of
+//! An FMU instance runs the robot's normal loop ([`crate::cosim::run`]) in a coroutine of
 //! its own ([`instance`]), so a run driven through the FMU is the built-in run, step for step:
 //! - **external controller** (the default): the robot's controller is replaced by a [`Remote`],
 //!   a [`crate::cosim::Controller`] whose `update` hands the sensors to the host through a
@@ -20,7 +20,7 @@
 //! `fmi2GetFMUstate` is not offered (`canGetAndSetFMUstate="false"`): rapier's sets are `Clone`,
 //! but a run's state is not only the engine's: it is every robot plant's and controller's
 //! state (noise streams, delay lines, filters, accumulators, the trace), held in the loop's
-//! frame on the worker thread, and none of those types is `Clone` through the robot interface.
+//! frame on the run's own stack, and none of those types is `Clone` through the robot interface.
 
 pub mod description;
 pub mod export;
