@@ -271,6 +271,65 @@ fn controller_inside_has_no_inputs_and_steps_many_periods_at_once() {
 }
 
 #[test]
+fn runs_with_the_controller_inside_share_the_thread_and_stay_on_it() {
+    // Each instance's run is a coroutine on the caller's thread whose loop is paced by a tap in a
+    // thread-local slot: interleaved, each must still find only its own.
+    let (dir, guid, layout) = unpacked("cable_leg_passive.toml", Mode::Inside);
+    let truth: Vec<c_uint> = layout
+        .refs(rehabsim::fmi::Causality::Truth)
+        .iter()
+        .map(|&i| i as c_uint)
+        .collect();
+    let h = layout.period_s;
+    let step = |c: Fmi2Component, k: usize, n: usize| {
+        let status = unsafe { fmi2DoStep(c, k as f64 * h, n as f64 * h, 1) };
+        assert_eq!(status, OK, "{}", message());
+        get(c, &truth)
+    };
+    let (a, b, solo) = (
+        instantiate(dir.path(), &guid),
+        instantiate(dir.path(), &guid),
+        instantiate(dir.path(), &guid),
+    );
+    for c in [a, b, solo] {
+        start(c, 2.0);
+    }
+    // a one period at a time, b three at a time, interleaved; solo alone.
+    let mut ta = Vec::new();
+    for k in 0..150 {
+        ta.push(step(a, k, 1));
+        if k % 3 == 0 && k < 147 {
+            step(b, k, 3);
+        }
+    }
+    let ts: Vec<Vec<f64>> = (0..150).map(|k| step(solo, k, 1)).collect();
+    assert_eq!(ta, ts, "a's run differs from the same run alone");
+    assert_eq!(
+        step(b, 147, 3),
+        ts[149],
+        "b (three periods a step) at 1.5 s"
+    );
+    // Another thread may not step a run that lives on this one: an error, not a crash.
+    let (addr, t) = (a as usize, 150.0 * h);
+    let (status, said) = std::thread::spawn(move || {
+        let s = unsafe { fmi2DoStep(addr as Fmi2Component, t, h, 1) };
+        (s, message())
+    })
+    .join()
+    .unwrap();
+    assert_eq!(status, ERROR);
+    assert!(said.contains("another thread"), "{said}");
+    // The run is intact on its own thread.
+    step(a, 150, 1);
+    for c in [a, b, solo] {
+        unsafe {
+            assert_eq!(fmi2Terminate(c), OK);
+            fmi2FreeInstance(c);
+        }
+    }
+}
+
+#[test]
 fn resource_uris_are_decoded() {
     assert_eq!(uri_to_path("file:///a/b%20c"), PathBuf::from("/a/b c"));
     assert_eq!(uri_to_path("file:/a/b"), PathBuf::from("/a/b"));
