@@ -129,4 +129,83 @@ fn compare_and_sweep_run_on_a_device() {
         err(&rows[1]) > err(&rows[2]),
         "a softer handle should track worse: {csv}"
     );
+
+    // The same sweep as two shard processes, merged: the unsharded results, byte for byte.
+    let shards = dir.path().join("shards");
+    for k in ["0/2", "1/2"] {
+        let o = std::process::Command::new(bin)
+            .arg("sweep")
+            .arg(&sweep)
+            .arg("--out")
+            .arg(&shards)
+            .args(["--shard", k, "--jobs", "1"])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let merged = dir.path().join("merged");
+    let o = std::process::Command::new(bin)
+        .arg("sweep-merge")
+        .arg(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(merged.join("results.csv")).unwrap(),
+        csv,
+        "the merged shards differ from the unsharded sweep"
+    );
+}
+
+/// A cohort on a device: the subjects' bodies go to the device's `[human]` keys (the cohort's
+/// `keys`), each subject's arm is de Leva-scaled from them, and the runs see it: the same
+/// condition gives each subject its own interaction force.
+#[test]
+fn a_cohort_runs_on_a_device_with_its_subjects_in_the_human_section() {
+    let bin = env!("CARGO_BIN_EXE_rehabsim");
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo("scenarios/device_reaching_passive.toml"))
+        .unwrap()
+        .replace("\"../urdf/", &format!("\"{}/", repo("urdf").display()));
+    let scenario = dir.path().join("cohort.toml");
+    std::fs::write(
+        &scenario,
+        text + "\n[cohort]\nsubjects = 3\nsex = \"male\"\n\
+                keys = { mass = \"human.mass_kg\", height = \"human.height_m\", sex = \"human.sex\" }\n\
+                plots = [\"interaction_force_rms_n\"]\n\n\
+                [[cohort.condition]]\nname = \"stiff\"\nset = [\"scenario.duration_s=3\"]\n\n\
+                [[cohort.condition]]\nname = \"soft\"\nset = [\"scenario.duration_s=3\", \"controller.stiffness=800\"]\n",
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let o = std::process::Command::new(bin)
+        .arg("cohort")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("subjects.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 1 + 3 * 2, "{csv}");
+    let col = |name: &str| rows[0].iter().position(|c| *c == name).unwrap();
+    let (mass, force, error) = (col("mass_kg"), col("interaction_force_rms_n"), col("error"));
+    assert!(rows[1..].iter().all(|r| r[error].is_empty()), "{csv}");
+    let stiff: Vec<(f64, f64)> = rows[1..]
+        .iter()
+        .filter(|r| r[1] == "stiff")
+        .map(|r| (r[mass].parse().unwrap(), r[force].parse().unwrap()))
+        .collect();
+    assert_eq!(stiff.len(), 3);
+    for (i, a) in stiff.iter().enumerate() {
+        for b in &stiff[i + 1..] {
+            assert!(a.0 != b.0 && a.1 != b.1, "subjects alike: {csv}");
+        }
+    }
+    assert!(
+        out.join("summary.md").is_file() && out.join("box_interaction_force_rms_n.png").is_file()
+    );
 }
