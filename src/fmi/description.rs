@@ -6,6 +6,8 @@ use super::{Causality, Layout, MODEL_IDENTIFIER};
 const UNITS: &[(&str, [i32; 4])] = &[
     ("N", [1, 1, -2, 0]),
     ("N.m", [1, 2, -2, 0]),
+    ("N/m", [1, 0, -2, 0]),
+    ("N.s/m", [1, 0, -1, 0]),
     ("N.m/rad", [1, 2, -2, -1]),
     ("N.m.s/rad", [1, 2, -1, -1]),
     ("rad", [0, 0, 0, 1]),

@@ -30,7 +30,7 @@ pub mod zip;
 pub use crate::robots::fmi::{identifier, External, Loop, Port, Remote, Signal};
 
 use crate::error::Result;
-use crate::model::{JointKind, PlanarModel};
+use crate::model::PlanarModel;
 use crate::scenario::Scenario;
 
 /// The FMU's model identifier: its binary is `binaries/linux64/rehabsim_fmu.so`.
@@ -163,10 +163,7 @@ impl Layout {
 pub fn truth_signals(model: &PlanarModel) -> Vec<Signal> {
     let mut out = Vec::new();
     for j in &model.joints {
-        let (q, qd, what) = match j.kind {
-            JointKind::Revolute { .. } => ("rad", "rad/s", "angle"),
-            JointKind::Prismatic { .. } => ("m", "m/s", "position"),
-        };
+        let (q, qd, _, what) = crate::robots::fmi::joint_units(j.kind);
         let name = identifier(&j.name);
         out.push(Signal::new(
             format!("truth.{name}.q"),

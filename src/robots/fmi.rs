@@ -5,7 +5,7 @@
 
 use crate::cosim::Controller;
 use crate::error::Result;
-use crate::model::PlanarModel;
+use crate::model::{JointKind, PlanarModel};
 use crate::robots::RunOutput;
 
 /// One scalar of the FMU's interface, as a robot declares it.
@@ -13,8 +13,8 @@ use crate::robots::RunOutput;
 pub struct Signal {
     /// Its FMI name (structured: `cable1.tension`).
     pub name: String,
-    /// Its unit (`N`, `N.m`, `rad`, `rad/s`, `m`, `m/s`, `kg`, `kg.m2`, `s`, `m/s2`; `""`:
-    /// none).
+    /// Its unit (one of `crate::fmi::description`'s: `N`, `N.m`, `N/m`, `N.s/m`, `rad`,
+    /// `rad/s`, `m`, `m/s`, `kg`, `kg.m2`, `s`, `m/s2`, ...; `""`: none).
     pub unit: &'static str,
     /// What it is.
     pub description: String,
@@ -41,6 +41,26 @@ impl Signal {
     pub fn start(self, start: f64) -> Self {
         Signal { start, ..self }
     }
+
+    /// A scenario key offered as a parameter ([`External::parameters`]): the key, and its
+    /// signal of the same name with the prepared scenario's value `start`.
+    pub fn parameter(
+        key: &'static str,
+        unit: &'static str,
+        description: &str,
+        start: f64,
+    ) -> (&'static str, Signal) {
+        (key, Signal::new(key, unit, description).start(start))
+    }
+}
+
+/// A joint's units and what its coordinate is: (coordinate, rate, effort, `"angle"` or
+/// `"position"`).
+pub fn joint_units(kind: JointKind) -> (&'static str, &'static str, &'static str, &'static str) {
+    match kind {
+        JointKind::Revolute { .. } => ("rad", "rad/s", "N.m", "angle"),
+        JointKind::Prismatic { .. } => ("m", "m/s", "N", "position"),
+    }
 }
 
 /// The host's side of a [`Remote`] controller: at every control instant, the outputs (what the
@@ -52,23 +72,29 @@ pub trait Port {
 }
 
 /// A controller on the far side of a [`Port`]: the robot's sensors converted to outputs by
-/// `read`, the host's inputs to the robot's command by `command`.
-pub struct Remote<'p, S, C> {
+/// `read`, the host's inputs to the robot's command by `command` (functions or closures: a
+/// robot whose conversion depends on its data, as the device's motor/cable split, captures it).
+pub struct Remote<'p, S, C, R, K> {
     port: &'p mut dyn Port,
     outputs: Vec<f64>,
     inputs: Vec<f64>,
-    read: fn(&S, &mut [f64]),
-    command: fn(&[f64]) -> C,
+    read: R,
+    command: K,
+    _types: std::marker::PhantomData<fn(&S) -> C>,
 }
 
-impl<'p, S, C> Remote<'p, S, C> {
+impl<'p, S, C, R, K> Remote<'p, S, C, R, K>
+where
+    R: FnMut(&S, &mut [f64]),
+    K: FnMut(&[f64]) -> C,
+{
     /// A remote controller with `n_outputs` outputs and the inputs' start values `inputs`.
     pub fn new(
         port: &'p mut dyn Port,
         n_outputs: usize,
         inputs: Vec<f64>,
-        read: fn(&S, &mut [f64]),
-        command: fn(&[f64]) -> C,
+        read: R,
+        command: K,
     ) -> Self {
         Remote {
             port,
@@ -76,11 +102,16 @@ impl<'p, S, C> Remote<'p, S, C> {
             inputs,
             read,
             command,
+            _types: std::marker::PhantomData,
         }
     }
 }
 
-impl<S, C> Controller for Remote<'_, S, C> {
+impl<S, C, R, K> Controller for Remote<'_, S, C, R, K>
+where
+    R: FnMut(&S, &mut [f64]),
+    K: FnMut(&[f64]) -> C,
+{
     type Sensors = S;
     type Command = C;
     fn update(&mut self, sensors: &S) -> C {

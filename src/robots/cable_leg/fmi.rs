@@ -180,48 +180,37 @@ impl External for Setup {
     fn parameters(&self) -> Vec<(&'static str, Signal)> {
         let s = &self.file.sensors;
         let mut v = vec![
-            (
+            Signal::parameter(
                 "sensors.angle_noise_rad",
-                Signal::new(
-                    "sensors.angle_noise_rad",
-                    "rad",
-                    "Encoder angle noise, standard deviation",
-                )
-                .start(s.angle_noise_rad),
+                "rad",
+                "Encoder angle noise, standard deviation",
+                s.angle_noise_rad,
             ),
-            (
+            Signal::parameter(
                 "sensors.rate_noise_radps",
-                Signal::new(
-                    "sensors.rate_noise_radps",
-                    "rad/s",
-                    "Encoder rate noise, standard deviation",
-                )
-                .start(s.rate_noise_radps),
+                "rad/s",
+                "Encoder rate noise, standard deviation",
+                s.rate_noise_radps,
             ),
-            (
+            Signal::parameter(
                 "sensors.torque_noise_nm",
-                Signal::new(
-                    "sensors.torque_noise_nm",
-                    "N.m",
-                    "Torque meter noise, standard deviation",
-                )
-                .start(s.torque_noise_nm),
+                "N.m",
+                "Torque meter noise, standard deviation",
+                s.torque_noise_nm,
             ),
-            (
+            Signal::parameter(
                 "physics.gravity_mps2",
-                Signal::new("physics.gravity_mps2", "m/s2", "Gravity")
-                    .start(self.file.physics.gravity_mps2),
+                "m/s2",
+                "Gravity",
+                self.file.physics.gravity_mps2,
             ),
         ];
         if self.file.resistive.enabled {
-            v.push((
+            v.push(Signal::parameter(
                 "resistive.scale",
-                Signal::new(
-                    "resistive.scale",
-                    "",
-                    "Scale of the natural resistive torques (Table A-1)",
-                )
-                .start(self.file.resistive.scale),
+                "",
+                "Scale of the natural resistive torques (Table A-1)",
+                self.file.resistive.scale,
             ));
         }
         v

@@ -67,8 +67,7 @@ impl External for Setup {
 
     fn parameters(&self) -> Vec<(&'static str, Signal)> {
         let f = &self.file;
-        let p =
-            |key: &'static str, unit, d: &str, x: f64| (key, Signal::new(key, unit, d).start(x));
+        let p = Signal::parameter;
         let mut v = vec![p(
             "motor.peak_torque_nm",
             "N.m",
