@@ -130,3 +130,42 @@ fn compare_and_sweep_run_on_a_device() {
         "a softer handle should track worse: {csv}"
     );
 }
+
+/// The device's run takes any controller (the FMU's external one): the library's behind a
+/// wrapper runs bit for bit as the built-in run, and one that gives no desired state (as the
+/// FMU's host gives none) is measured against the scenario's trajectory at each control
+/// instant, which for the joint law is the desired state it would have given: the same figures.
+#[test]
+fn the_device_run_takes_any_controller_and_one_without_a_desired_state_is_measured_on_the_trajectory(
+) {
+    use rehabsim::cosim::Controller;
+    use rehabsim::robots::device::controller::{Command, DeviceController, Sensors};
+    use rehabsim::robots::device::{run, Setup};
+    struct Plain(DeviceController, bool);
+    impl Controller for Plain {
+        type Sensors = Sensors;
+        type Command = Command;
+        fn update(&mut self, s: &Sensors) -> Command {
+            let c = self.0.update(s);
+            match self.1 {
+                true => c,
+                false => Command {
+                    desired: Vec::new(),
+                    ..c
+                },
+            }
+        }
+    }
+    let s = Scenario::load(&repo("scenarios/device_arm.toml"), &[]).unwrap();
+    let setup = Setup::new(&s).unwrap();
+    let built_in = run::run(&setup, true, None).unwrap();
+    for keep_desired in [true, false] {
+        let c = Plain(setup.controller(), keep_desired);
+        let o = run::run_controlled(&setup, c, true, None).unwrap();
+        assert_eq!(o.metrics, built_in.metrics, "desired kept: {keep_desired}");
+        // The recording too: its desired series drawn from the trajectory.
+        assert!(o.trace == built_in.trace, "desired kept: {keep_desired}");
+    }
+    let e = built_in.metrics.get("rms_err_shoulder_deg").unwrap();
+    assert!(e > 0.0 && e < 0.5, "shoulder RMS error {e} deg");
+}

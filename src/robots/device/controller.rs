@@ -40,7 +40,7 @@ pub struct Sensors {
     pub t_s: f64,
     /// The device's joint coordinates (encoders quantise theirs), rad or m.
     pub q: Vec<f64>,
-    /// Their rates (differenced encoder readings where there are encoders).
+    /// Their rates, rad/s or m/s (the engine's: encoders quantise the coordinates only).
     pub qd: Vec<f64>,
     /// The brace load cell: the force the human puts on the held frame, N.
     pub brace_force_n: Option<[f64; 2]>,

@@ -146,7 +146,11 @@ impl Plant for DevicePlant<'_> {
         cmd: &Command,
         trace: Option<&mut Trace>,
     ) -> Result<Flow> {
-        self.desired.clone_from(&cmd.desired);
+        if cmd.desired.is_empty() {
+            self.desired = self.setup.controller.trajectory.at(at.t_s).x;
+        } else {
+            self.desired.clone_from(&cmd.desired);
+        }
         let (Some(t), Some(ids)) = (trace, self.ids.as_ref()) else {
             return Ok(Flow::Continue);
         };
@@ -168,7 +172,7 @@ impl Plant for DevicePlant<'_> {
                 }
             };
             t.push(*a, k * x[i]);
-            t.push(*d, k * cmd.desired.get(i).copied().unwrap_or(f64::NAN));
+            t.push(*d, k * self.desired.get(i).copied().unwrap_or(f64::NAN));
         }
         for (id, e) in ids.motors.iter().zip(&self.last_effort) {
             t.push(*id, *e);
@@ -284,8 +288,23 @@ impl Plant for DevicePlant<'_> {
     }
 }
 
-/// Runs a prepared device scenario.
+/// Runs a prepared device scenario with its controller of the library.
 pub fn run(setup: &Setup, keep: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
+    run_controlled(setup, setup.controller(), keep, sink)
+}
+
+/// Runs a prepared device scenario with `controller` in place of the scenario's (the FMU's
+/// external one). A command without a desired state (`Command::desired` empty) is measured
+/// and drawn against the scenario's trajectory at its control instant.
+pub fn run_controlled<C>(
+    setup: &Setup,
+    mut controller: C,
+    keep: bool,
+    sink: Option<&mut dyn TraceSink>,
+) -> Result<RunOutput>
+where
+    C: cosim::Controller<Sensors = Sensors, Command = Command>,
+{
     let mut world = World::new(&setup.model, &setup.file.physics.settings())?;
     world.set_state(&setup.q0, &setup.qd0)?;
     let keep = keep || sink.is_some();
@@ -312,7 +331,6 @@ pub fn run(setup: &Setup, keep: bool, sink: Option<&mut dyn TraceSink>) -> Resul
         desired: Vec::new(),
         last_effort: vec![0.0; setup.hardware.motors.len()],
     };
-    let mut controller = setup.controller();
     let out = cosim::run(
         &setup.model,
         &mut world,
