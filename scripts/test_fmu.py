@@ -1,6 +1,6 @@
 """FMI co-simulation with a real client (FMPy): the FMUs that `rehabsim fmu` writes for the
-cable leg, ROMRES and the six-bar pass `fmpy.validate_fmu`, and controllers written in Python
-put on rehabsim's physics reproduce the built-in runs.
+cable leg, ROMRES, the six-bar and a device (described by its URDF) pass `fmpy.validate_fmu`,
+and controllers written in Python put on rehabsim's physics reproduce the built-in runs.
 
 Needs the rehabsim binary and the FMU's cdylib beside it (`cargo build --release -p rehabsim
 -p rehabsim-fmu`), found in $CARGO_TARGET_DIR/release (default target/release).
@@ -21,6 +21,7 @@ from fmpy.validation import validate_fmu
 
 sys.path.insert(0, str(Path(__file__).parent))
 import fmu_cable_leg  # noqa: E402
+import fmu_device  # noqa: E402
 import fmu_sixbar  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -94,17 +95,59 @@ def test_sixbar(path):
           rel < 0.01, f"mean {w:.4f} rad/s vs built-in {builtin:.4f} rad/s ({100 * rel:.3f} %, bound 1 %)")
 
 
+def test_device_inside(path):
+    ref = builtin_csv("device_reaching_passive.toml")
+    _, urdf = fmu_device.resources(str(path))
+    tree = fmu_device.Tree(urdf)
+    res = simulate_fmu(str(path), stop_time=24.0, output_interval=0.02,
+                       output=[f"truth.{j}.q" for j in tree.moving])
+    handle = np.array([fmu_device.forward_kinematics(tree, {j: r[f"truth.{j}.q"] for j in tree.moving}, "handle")
+                       for r in res]) * 1000.0
+    k = np.searchsorted(ref["t_s"], res["time"] - 1e-9)
+    ok = (k < len(ref["t_s"])) & (np.abs(ref["t_s"][np.minimum(k, len(ref["t_s"]) - 1)] - res["time"]) < 1e-9)
+    k = k[ok]
+    err = np.max(np.abs(handle[ok] - np.stack([ref["x_actual_mm"][k], ref["z_actual_mm"][k]], 1)))
+    check("device (five-bar reaching, human arm), controller inside (simulate_fmu, 24 s) vs built-in",
+          bool(err < 0.05 and ok.sum() > 1000),
+          f"{ok.sum()} samples, handle from the truth joints: max |dx| {err:.2e} mm (bound 0.05 mm)")
+
+
+def test_device_python(path):
+    report, table = TMP / "device_arm.json", TMP / "device_arm.csv"
+    rehabsim("run", ROOT / "scenarios" / "device_arm.toml", "--no-rrd", "--json", report, "--csv", table)
+    metrics = json.loads(report.read_text())["metrics"]
+    with open(table) as f:
+        rows = list(csv.DictReader(f))
+    ref = {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+    t, desired, truth, _ = fmu_device.run(str(path))
+    rms = fmu_device.rms_error_deg(desired, truth)
+    builtin = np.array([metrics["rms_err_shoulder_deg"], metrics["rms_err_elbow_deg"]])
+    k = np.round(ref["t_s"] / (t[1] - t[0])).astype(int)
+    dq = np.max(np.abs(np.degrees(truth[k]) - np.stack([ref["shoulder_actual_deg"], ref["elbow_actual_deg"]], 1)))
+    rel = np.max(np.abs(rms - builtin) / builtin)
+    check("device arm: Python joint impedance (URDF model, gravity and inverse dynamics) through the FMU",
+          bool(rel < 0.01 and dq < 0.05 and np.all(rms < 0.5)),
+          f"RMS error shoulder {rms[0]:.4f} deg, elbow {rms[1]:.4f} deg vs built-in {builtin[0]:.4f}, "
+          f"{builtin[1]:.4f} ({100 * rel:.2g} %, bound 1 %; figure bound 0.5 deg); max |dθ| vs built-in {dq:.1e} deg")
+
+
 def main():
     fmus = {
         "cable_leg": export("cable_leg_passive.toml", "cable_leg"),
         "romres (controller inside)": export("romres_passive.toml", "romres", "--controller-inside"),
         "sixbar": export("sixbar_passive.toml", "sixbar"),
         "cable_leg (controller inside)": export("cable_leg_passive.toml", "cable_leg_inside", "--controller-inside"),
+        "device (five-bar reaching)": export("device_reaching_passive.toml", "device_reaching"),
+        "device (five-bar reaching, controller inside)": export("device_reaching_passive.toml", "device_reaching_inside",
+                                                                "--controller-inside"),
+        "device (two-link arm)": export("device_arm.toml", "device_arm"),
     }
     test_validate(fmus)
     test_cable_leg(fmus["cable_leg"])
     test_romres_inside(fmus["romres (controller inside)"])
     test_sixbar(fmus["sixbar"])
+    test_device_inside(fmus["device (five-bar reaching, controller inside)"])
+    test_device_python(fmus["device (two-link arm)"])
     failed = RESULTS.count(False)
     print(f"{len(RESULTS) - failed} passed, {failed} failed")
     sys.exit(1 if failed else 0)

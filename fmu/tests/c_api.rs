@@ -13,11 +13,20 @@ const ERROR: i32 = 3;
 
 /// The FMU's files unpacked into a temporary folder; returns it, the GUID and the layout.
 fn unpacked(scenario: &str, mode: Mode) -> (tempfile::TempDir, String, rehabsim::fmi::Layout) {
+    unpacked_with(scenario, &[], mode)
+}
+
+/// The same, exported with `--set` overrides.
+fn unpacked_with(
+    scenario: &str,
+    overrides: &[&str],
+    mode: Mode,
+) -> (tempfile::TempDir, String, rehabsim::fmi::Layout) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let scenario = root.join("scenarios").join(scenario);
     let req = Request {
         scenario: scenario.clone(),
-        overrides: Vec::new(),
+        overrides: overrides.iter().map(|o| o.to_string()).collect(),
         out: PathBuf::from("unused.fmu"),
         mode,
         // The binary is not loaded here: the test calls the functions linked into it.
@@ -275,4 +284,143 @@ fn resource_uris_are_decoded() {
     assert_eq!(uri_to_path("file:///a/b%20c"), PathBuf::from("/a/b c"));
     assert_eq!(uri_to_path("file:/a/b"), PathBuf::from("/a/b"));
     assert_eq!(uri_to_path("file://localhost/a"), PathBuf::from("/a"));
+}
+
+fn names(layout: &rehabsim::fmi::Layout, c: rehabsim::fmi::Causality) -> Vec<String> {
+    layout
+        .refs(c)
+        .iter()
+        .map(|&i| layout.reals[i].signal.name.clone())
+        .collect()
+}
+
+#[test]
+fn a_device_fmu_takes_an_effort_per_motor_then_a_tension_per_cable_and_gives_its_sensors() {
+    use rehabsim::fmi::Causality::{Input, Output, Parameter};
+    let (_dir, _, layout) = unpacked("device_reaching_passive.toml", Mode::External);
+    assert_eq!(
+        names(&layout, Input),
+        ["motor.motor_a.effort", "motor.motor_b.effort"]
+    );
+    let mut expected = Vec::new();
+    // The model's joint order: breadth-first from the root, parents before children.
+    for j in ["motor_a", "motor_b", "elbow_a", "elbow_b"] {
+        expected.push(format!("sensed.{j}.q"));
+        expected.push(format!("sensed.{j}.qd"));
+    }
+    expected.extend(["brace.force.x".to_string(), "brace.force.z".to_string()]);
+    assert_eq!(names(&layout, Output), expected);
+    let unit = |n: &str| {
+        let v = layout.reals.iter().find(|v| v.signal.name == n).unwrap();
+        (v.signal.unit, v.signal.start)
+    };
+    assert_eq!(unit("motor.motor_a.effort"), ("N.m", 0.0));
+    assert_eq!(unit("sensed.elbow_b.qd").0, "rad/s");
+    assert_eq!(unit("brace.force.z").0, "N");
+    assert_eq!(unit("human.brace_stiffness_n_per_m"), ("N/m", 3000.0));
+    assert_eq!(unit("human.mass_kg"), ("kg", 75.0));
+    assert!(names(&layout, Parameter).contains(&"physics.gravity_mps2".to_string()));
+    // Inside: no inputs, the same parameters.
+    let (_dir, _, inside) = unpacked("device_reaching_passive.toml", Mode::Inside);
+    assert!(inside.refs(Input).is_empty() && inside.refs(Output).is_empty());
+    assert_eq!(names(&inside, Parameter), names(&layout, Parameter));
+    // A cable-driven device without a human: its four tensions, starting at f_min, and no brace.
+    let (_dir, _, cables) = unpacked("device_cable_leg_passive.toml", Mode::External);
+    let inputs: Vec<_> = cables
+        .refs(Input)
+        .iter()
+        .map(|&i| {
+            (
+                cables.reals[i].signal.name.clone(),
+                cables.reals[i].signal.start,
+            )
+        })
+        .collect();
+    let want: Vec<_> = (1..=4)
+        .map(|k| (format!("cable.cable{k}.tension"), 0.1))
+        .collect();
+    assert_eq!(inputs, want);
+    assert!(!names(&cables, Output)
+        .iter()
+        .any(|n| n.starts_with("brace")));
+}
+
+/// The library's own controller for a device scenario, outside the FMU, and the loop's clock:
+/// the physics step and the steps per control period.
+fn device_controller(
+    scenario: &str,
+    overrides: &[&str],
+) -> (
+    rehabsim::robots::device::controller::DeviceController,
+    f64,
+    u64,
+) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios");
+    let overrides: Vec<String> = overrides.iter().map(|o| o.to_string()).collect();
+    let s = rehabsim::scenario::Scenario::load(&root.join(scenario), &overrides).unwrap();
+    let setup = rehabsim::robots::device::Setup::new(&s).unwrap();
+    let sc = &setup.schedule;
+    (setup.controller(), sc.dt_s, sc.steps_per_control)
+}
+
+/// The admittance law reads the brace's load cell: through the FMU, its outputs.
+#[test]
+fn a_device_driven_through_its_fmu_by_the_library_controller_is_the_built_in_run_bit_for_bit() {
+    use rehabsim::cosim::Controller;
+    use rehabsim::fmi::Causality::{Input, Output, Truth};
+    use rehabsim::robots::device::controller::Sensors;
+    let scenario = "device_reaching_passive.toml";
+    let over = [
+        "controller.kind=\"admittance\"",
+        "controller.admittance_mass_kg=2.0",
+        "controller.admittance_damping_ns_per_m=40.0",
+    ];
+    let (dir, guid, layout) = unpacked_with(scenario, &over, Mode::External);
+    let (dir_in, guid_in, inside) = unpacked_with(scenario, &over, Mode::Inside);
+    let vr = |l: &rehabsim::fmi::Layout, c| -> Vec<c_uint> {
+        l.refs(c).iter().map(|&i| i as c_uint).collect()
+    };
+    let (inputs, outputs) = (vr(&layout, Input), vr(&layout, Output));
+    let (truth, truth_in) = (vr(&layout, Truth), vr(&inside, Truth));
+    let (ext, int) = (
+        instantiate(dir.path(), &guid),
+        instantiate(dir_in.path(), &guid_in),
+    );
+    let stop = 2.0;
+    start(ext, stop);
+    start(int, stop);
+    let (mut controller, dt, spc) = device_controller(scenario, &over);
+    let (p, n) = (layout.period_s, 4);
+    let q0 = get(int, &truth_in)[0];
+    let mut brace = 0.0f64;
+    for k in 0..(stop / p).round() as usize {
+        let y = get(ext, &outputs);
+        let sensors = Sensors {
+            // The loop's own clock: control instant k is physics step k spc.
+            t_s: (k as u64 * spc) as f64 * dt,
+            q: (0..n).map(|i| y[2 * i]).collect(),
+            qd: (0..n).map(|i| y[2 * i + 1]).collect(),
+            brace_force_n: Some([y[2 * n], y[2 * n + 1]]),
+        };
+        brace = brace.max(y[2 * n].hypot(y[2 * n + 1]));
+        let u = controller.update(&sensors).motor;
+        assert_eq!(set(ext, &inputs, &u), OK);
+        let t = k as f64 * p;
+        unsafe {
+            assert_eq!(fmi2DoStep(ext, t, p, 1), OK, "{}", message());
+            assert_eq!(fmi2DoStep(int, t, p, 1), OK, "{}", message());
+        }
+        let (a, b) = (get(ext, &truth), get(int, &truth_in));
+        assert_eq!(a, b, "truth at t = {} s", t + p);
+    }
+    // And it moved: 14 cm out in the first second, halfway back at 2 s.
+    let q1 = get(int, &truth_in)[0];
+    assert!((q1 - q0).abs() > 0.1, "motor_a {q0} -> {q1} rad");
+    assert!(brace > 0.5, "largest brace force {brace} N");
+    for c in [ext, int] {
+        unsafe {
+            assert_eq!(fmi2Terminate(c), OK);
+            fmi2FreeInstance(c);
+        }
+    }
 }

@@ -9,6 +9,7 @@
 
 pub mod config;
 pub mod controller;
+pub mod fmi;
 pub mod hardware;
 pub mod metrics;
 pub mod recording;
@@ -50,5 +51,14 @@ impl Prepared for Setup {
     }
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         run::run(self, keep_trace, sink)
+    }
+    fn fmi_loop(&self) -> Option<crate::robots::fmi::Loop<'_>> {
+        Some(crate::robots::fmi::Loop {
+            model: &self.model,
+            schedule: &self.schedule,
+        })
+    }
+    fn fmi_external(&self) -> Option<&dyn crate::robots::fmi::External> {
+        Some(self)
     }
 }
