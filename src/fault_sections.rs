@@ -290,9 +290,26 @@ pub struct SupervisorSection {
     /// the robot's).
     #[serde(default)]
     pub following_error_deg: Option<f64>,
-    /// A reading unchanged this long while the reference moves is stale, s (default the robot's: 0.05; ROMRES 0.5).
+    /// A reading unchanged this long while the reference moves is stale, s (default the
+    /// robot's: the six-bar's two control periods, from its encoder's resolution and the
+    /// reference speed; the cable leg's 0.05; ROMRES's 0.5).
     #[serde(default)]
     pub stale_s: Option<f64>,
+    /// The actuator's plausibility against its joint's motion: the torque in force above
+    /// which the joint must not accelerate against it, N·m (default the robot's: the
+    /// six-bar's 5 % of its motor's peak; none on the cable leg and ROMRES, where a value
+    /// turns the check on).
+    #[serde(default)]
+    pub plausibility_torque_nm: Option<f64>,
+    /// The acceleration against that torque (the measured rate's difference over the window)
+    /// beyond which the two disagree, deg/s² (default the robot's: the six-bar's two encoder
+    /// counts of its rate over the window; 0 elsewhere).
+    #[serde(default)]
+    pub plausibility_accel_degps2: Option<f64>,
+    /// The window of that acceleration, and the instants in a row they must disagree for the
+    /// check to trip, control periods (default the robot's: the six-bar's 4; 1 elsewhere).
+    #[serde(default)]
+    pub plausibility_periods: Option<u32>,
     /// The watchdog: a command held longer than this many periods trips it (default 1).
     #[serde(default)]
     pub watchdog_periods: Option<u32>,

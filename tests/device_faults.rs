@@ -186,21 +186,19 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
 
 /// What the supervisor cannot prevent, named in the README: the matrix's exceptions (a
 /// drifting encoder no other sensor contradicts; the patient's own jerk, which the robot's
-/// stop does not stop; the six-bar's harm done within the first periods of a stuck encoder or
-/// a sign flip, before any check can see it; ROMRES's limb falling when a cable snaps or goes
-/// slack, which no brake of the other cable can hold, and the tension a stuck pulley encoder
-/// winds up, 1-3 N past the limit by the time the brake holds the pulley).
+/// stop does not stop; ROMRES's limb falling when a cable snaps or goes slack, which no brake
+/// of the other cable can hold, and the tension a stuck pulley encoder winds up, 1-3 N past
+/// the limit by the time the brake holds the pulley). The six-bar has none.
 fn unseen(robot: &str, kind: FaultKind) -> bool {
     matches!(
         (robot, kind),
         (
             "cable_leg",
             FaultKind::EncoderDrift | FaultKind::Jerk | FaultKind::Spasm
-        ) | ("sixbar", FaultKind::SignFlip | FaultKind::EncoderStuck)
-            | (
-                "romres",
-                FaultKind::CableSnap | FaultKind::CableSlack | FaultKind::EncoderStuck
-            )
+        ) | (
+            "romres",
+            FaultKind::CableSnap | FaultKind::CableSlack | FaultKind::EncoderStuck
+        )
     )
 }
 
@@ -267,12 +265,140 @@ fn the_cable_legs_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_
 
 #[test]
 fn the_sixbars_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_harm() {
-    check_matrix(
-        "scenarios/sixbar_passive.toml",
-        &["scenario.duration_s=8.0"],
-        &[5.5],
-        true,
+    let (on, off) = check_matrix(SIXBAR, &["scenario.duration_s=8.0"], &[5.5], true);
+    let safe = |rows: &[matrix::Row]| {
+        rows.iter()
+            .filter(|r| r.get("ended_safe") == Some(1.0))
+            .count()
+    };
+    // On, every case ends safe (the sign flip caught by the plausibility check, the stuck
+    // encoder by the stale check); off, those two drive the braces past 400 N.
+    assert_eq!((safe(&on), on.len()), (15, 15));
+    assert_eq!(safe(&off), 13);
+    for r in off.iter().filter(|r| r.get("ended_safe") != Some(1.0)) {
+        assert!(
+            matches!(r.kind, FaultKind::SignFlip | FaultKind::EncoderStuck)
+                && r.get("peak_interaction_force_n").unwrap() > 1000.0,
+            "{:?}: {:?} N",
+            r.kind,
+            r.get("peak_interaction_force_n")
+        );
+    }
+}
+
+const SIXBAR: &str = "scenarios/sixbar_passive.toml";
+
+/// The six-bar's passive run with one fault at `onset` s, to `onset + 0.5` s, supervisor `on`.
+fn sixbar_fault(kind: FaultKind, onset: f64, on: bool) -> rehabsim::robots::RunOutput {
+    let end = format!("scenario.duration_s={}", onset + 0.5);
+    let s = with_fault(&scenario(SIXBAR, &[&end]), on, kind, None, onset);
+    rehabsim::robots::simulate(&s, true).unwrap()
+}
+
+/// The braces' largest true force in the trace's samples from `from_s` to `to_s`, N.
+fn brace_peak(o: &rehabsim::robots::RunOutput, from_s: f64, to_s: f64) -> f64 {
+    let t = &o.trace.time_s;
+    ["F_th_true_n", "F_sh_true_n"]
+        .iter()
+        .flat_map(|c| {
+            common::series(o, c)
+                .iter()
+                .zip(t)
+                .filter(|(_, t)| (from_s..=to_s).contains(*t))
+                .map(|(f, _)| f.abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn the_plausibility_check_catches_the_sixbars_sign_flipped_motor_before_the_braces_are_harmed() {
+    for onset in [5.5, 10.25, 15.0] {
+        let on = sixbar_fault(FaultKind::SignFlip, onset, true);
+        let m = |k: &str| on.metrics.get(k).unwrap();
+        let d = m("safety.detected_s") - onset;
+        assert_eq!(
+            on.metrics.get_text("safety.detected_by"),
+            Some("supervisor.plausibility_torque_nm"),
+            "{onset} s"
+        );
+        assert!((0.0..0.07).contains(&d), "{onset} s: detected after {d} s");
+        assert_eq!(m("safety.ended_safe"), 1.0, "{onset} s");
+        // Without the supervisor the wrong-way torque runs away: the braces pass 400 N, and
+        // only after the instant the check trips at (their force then is what it was healthy).
+        let off = sixbar_fault(FaultKind::SignFlip, onset, false);
+        let before = brace_peak(&off, onset, onset + d);
+        assert!(before < 60.0, "{onset} s: {before} N by the detection");
+        assert!(brace_peak(&off, onset, onset + 0.5) > 400.0, "{onset} s");
+    }
+}
+
+#[test]
+fn the_sixbars_stale_check_sees_a_stuck_encoder_after_two_control_periods() {
+    let plan = rehabsim::robots::sixbar::Setup::new(&scenario(SIXBAR, &[]))
+        .unwrap()
+        .safety;
+    // No [supervisor], no plan: its defaults are those of the matrix's variant.
+    assert!(plan.is_none());
+    let v = matrix::variant(&scenario(SIXBAR, &[]), true, None).unwrap();
+    let plan = rehabsim::robots::sixbar::Setup::new(&v)
+        .unwrap()
+        .safety
+        .unwrap();
+    // 131072 counts a turn at 2.95 rad/s: a count every 16 us, two 2 ms periods are the stale
+    // time; the plausibility check's acceleration is two counts over four periods.
+    assert!((plan.limits.stale_s - 0.004).abs() < 1e-12);
+    let count = std::f64::consts::TAU / 131072.0;
+    let a = plan.limits.plausibility.accel_radps2;
+    assert!(
+        (a - 2.0 * count / (4.0 * 0.002 * 0.002)).abs() < 1e-9,
+        "{a}"
     );
+    assert!((plan.limits.plausibility.torque_nm - 6.0).abs() < 1e-12);
+    for onset in [5.5, 10.25, 15.0] {
+        let on = sixbar_fault(FaultKind::EncoderStuck, onset, true);
+        let m = |k: &str| on.metrics.get(k).unwrap();
+        assert_eq!(
+            on.metrics.get_text("safety.detected_by"),
+            Some("supervisor.stale_s")
+        );
+        let d = m("safety.detected_s") - onset;
+        assert!((d - 0.004).abs() < 1e-9, "{onset} s: detected after {d} s");
+        assert_eq!(m("safety.ended_safe"), 1.0, "{onset} s");
+        let off = sixbar_fault(FaultKind::EncoderStuck, onset, false);
+        assert!(brace_peak(&off, onset, onset + 0.5) > 400.0, "{onset} s");
+    }
+}
+
+#[test]
+fn no_bundled_sixbar_run_trips_the_supervisor_at_its_defaults() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir(common::repo("scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        let text = std::fs::read_to_string(&path).unwrap();
+        let name = path.file_stem().unwrap().to_string_lossy().to_string();
+        if !text.contains("robot = \"sixbar\"")
+            || name.starts_with("validate_")
+            || text.contains("[[fault]]")
+        {
+            continue;
+        }
+        // The fatigue run's first 30 s (of 300): its pace and load are those of the others.
+        let base = Scenario::load(&path, &[]).unwrap();
+        let end = format!("scenario.duration_s={}", base.meta.duration_s.min(30.0));
+        let s = scenario(
+            &format!("scenarios/{name}.toml"),
+            &[&end, "supervisor.enabled=true"],
+        );
+        let o = rehabsim::robots::simulate(&s, false).unwrap();
+        assert_eq!(
+            o.metrics.get("safety.detected_s"),
+            None,
+            "{name}: {:?}",
+            o.metrics.get_text("safety.detected_by")
+        );
+        checked += 1;
+    }
+    assert!(checked >= 12, "{checked} six-bar scenarios");
 }
 
 #[test]

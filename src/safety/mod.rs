@@ -27,7 +27,7 @@ pub mod supervisor;
 
 pub use config::{Class, FaultKind, FaultSection, Response, SupervisorSection, TriggerSection};
 pub use fault::{CableState, Context, Fault, Faults, Onset};
-pub use supervisor::{Limits, Observation, Output, Supervisor, Trip};
+pub use supervisor::{Limits, Observation, Output, Plausibility, Supervisor, Trip};
 
 use crate::error::Result;
 use crate::metrics::Metrics;
@@ -64,6 +64,9 @@ pub struct Profile {
     pub following_rad: f64,
     /// Default staleness, s (a reading unchanged that long while the reference moves).
     pub stale_s: f64,
+    /// Default plausibility of the actuators against their joints' motion
+    /// ([`Plausibility::OFF`]: none).
+    pub plausibility: Plausibility,
     /// The device's response.
     pub response: Response,
     /// The target `rehabsim faults` gives a kind of each class (an index among the class's
@@ -99,6 +102,30 @@ impl Profile {
     pub fn supports(&self, kind: FaultKind) -> bool {
         kind.class() == Class::Timing || !self.names(kind.class()).is_empty()
     }
+}
+
+/// The default staleness of an encoder of `count_rad` per count, read every `period_s` on a
+/// joint whose reference moves at `speed_radps`, s: two control periods, or the time the
+/// reference takes over two counts where that is longer (a coarse encoder on a slow joint).
+///
+/// A joint following its reference at that speed changes its reading once every
+/// `count_rad / speed_radps`; a reading unchanged over two instants in a row, while that is
+/// much shorter than a period, is stale (the check also asks that the reference moved by
+/// half a degree since the reading last changed, which a joint following within a count
+/// cannot leave unchanged: the ramp from rest does not trip it).
+pub fn encoder_stale_s(period_s: f64, count_rad: f64, speed_radps: f64) -> f64 {
+    let count_s = match speed_radps.abs() > 0.0 {
+        true => count_rad / speed_radps.abs(),
+        false => 0.0,
+    };
+    (2.0 * period_s).max(2.0 * count_s)
+}
+
+/// The smallest acceleration an encoder of `count_rad` per count, read every `period_s`,
+/// shows over `periods` control periods, rad/s²: two counts of its rate's difference
+/// (a rate from one period's difference is good to a count per period).
+pub fn encoder_accel_radps2(period_s: f64, count_rad: f64, periods: u32) -> f64 {
+    2.0 * count_rad / (f64::from(periods.max(1)) * period_s * period_s)
 }
 
 /// A scenario's faults and supervisor, checked against its robot's [`Profile`].

@@ -1,7 +1,9 @@
 //! The checks of a scenario's `[[fault]]` and `[supervisor]` against its robot's
 //! [`Profile`]: every error names the file and the key.
 
-use super::{Class, Fault, FaultKind, FaultSection, Limits, Onset, Profile, Response};
+use super::{
+    Class, Fault, FaultKind, FaultSection, Limits, Onset, Plausibility, Profile, Response,
+};
 use super::{SupervisorSection, TriggerSection};
 use crate::error::Result;
 use crate::scenario::Scenario;
@@ -176,6 +178,9 @@ pub fn check_supervisor(
         max_torque_nm: None,
         following_error_deg: None,
         stale_s: None,
+        plausibility_torque_nm: None,
+        plausibility_accel_degps2: None,
+        plausibility_periods: None,
         watchdog_periods: None,
         safe_within_s: None,
         response: None,
@@ -231,6 +236,7 @@ pub fn check_supervisor(
     positive("following_error_deg", following)?;
     let stale = s.stale_s.unwrap_or(p.stale_s);
     positive("stale_s", stale)?;
+    let plausibility = check_plausibility(scenario, s, p)?;
     let within = s.safe_within_s.unwrap_or(0.1);
     positive("safe_within_s", within)?;
     let ramp = s.ramp_s.unwrap_or(0.05);
@@ -248,9 +254,49 @@ pub fn check_supervisor(
         max_torque_nm: torque,
         following_rad: following,
         stale_s: stale,
+        plausibility,
         watchdog_periods: s.watchdog_periods.unwrap_or(1),
         safe_within_s: within,
         response,
         ramp_s: ramp,
+    })
+}
+
+/// The plausibility check's limits: the scenario's keys, else the robot's defaults.
+fn check_plausibility(
+    scenario: &Scenario,
+    s: &SupervisorSection,
+    p: &Profile,
+) -> Result<Plausibility> {
+    let d = p.plausibility;
+    if let Some(u) = s.plausibility_torque_nm {
+        scenario.check_range(
+            "supervisor.plausibility_torque_nm",
+            u,
+            1e-12..f64::MAX,
+            "a positive torque (N·m)",
+        )?;
+    }
+    if let Some(a) = s.plausibility_accel_degps2 {
+        scenario.check_range(
+            "supervisor.plausibility_accel_degps2",
+            a,
+            0.0..f64::MAX,
+            "a non-negative acceleration (deg/s²)",
+        )?;
+    }
+    let periods = s.plausibility_periods.unwrap_or(d.periods);
+    scenario.check_range(
+        "supervisor.plausibility_periods",
+        f64::from(periods),
+        1.0..1e6,
+        "a whole number of control periods",
+    )?;
+    Ok(Plausibility {
+        torque_nm: s.plausibility_torque_nm.unwrap_or(d.torque_nm),
+        accel_radps2: s
+            .plausibility_accel_degps2
+            .map_or(d.accel_radps2, f64::to_radians),
+        periods,
     })
 }

@@ -13,6 +13,17 @@
 //!   of the joint: a stuck or drifting encoder, a lost actuator, a snapped cable all show here);
 //! - `supervisor.stale_s`: a reading unchanged, to the bit, for that long while the reference
 //!   moves (a stuck encoder, a dropped-out or saturated load cell);
+//! - `supervisor.plausibility_torque_nm` (with `plausibility_accel_degps2` and
+//!   `plausibility_periods`): the actuator against its joint's motion (a wiring fault, the
+//!   motor turning the wrong way). The joint's acceleration is the measured rate's difference
+//!   over the last `plausibility_periods` control periods; it trips when the torque in force
+//!   (commanded at the previous instant) is above `plausibility_torque_nm` and the joint
+//!   accelerates against it by more than `plausibility_accel_degps2`, at that many instants
+//!   in a row. A healthy drive may hold a load while its joint slows (the torque's sign says
+//!   nothing of the acceleration's then), so the torque must be larger than what the healthy
+//!   exercise holds, and the acceleration beyond the rate's quantisation; the robot's
+//!   defaults say how they are chosen. Each actuator is paired with the rate of the same index
+//!   (the same joint coordinate); a robot without a default has it off (an infinite torque);
 //! - `supervisor.watchdog_periods`: the command held longer than that many control periods.
 
 use super::config::Response;
@@ -36,6 +47,8 @@ pub struct Limits {
     pub following_rad: f64,
     /// Staleness, s.
     pub stale_s: f64,
+    /// The actuator's plausibility against its joint's motion.
+    pub plausibility: Plausibility,
     /// Watchdog, control periods.
     pub watchdog_periods: u32,
     /// Time to the safe state, s.
@@ -44,6 +57,28 @@ pub struct Limits {
     pub response: Response,
     /// A controlled stop's ramp, s.
     pub ramp_s: f64,
+}
+
+/// The plausibility check's limits (`supervisor.plausibility_*`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Plausibility {
+    /// The torque in force above which its sign must agree with the joint's acceleration, N·m
+    /// (infinite: the check is off).
+    pub torque_nm: f64,
+    /// The acceleration against the torque beyond which they disagree, rad/s².
+    pub accel_radps2: f64,
+    /// The window of the acceleration, and the instants in a row they must disagree, control
+    /// periods.
+    pub periods: u32,
+}
+
+impl Plausibility {
+    /// The check off (a robot without a default).
+    pub const OFF: Plausibility = Plausibility {
+        torque_nm: f64::INFINITY,
+        accel_radps2: 0.0,
+        periods: 1,
+    };
 }
 
 /// What the supervisor reads at a control instant: the device's measurements and its command.
@@ -98,6 +133,15 @@ struct Channel {
     reference_at_since: Option<f64>,
 }
 
+/// What the plausibility check keeps between instants: the measured rates of the window
+/// (oldest first), the torques in force, each actuator's instants in a row against.
+#[derive(Clone, Debug, Default)]
+struct Motion {
+    rates: std::collections::VecDeque<(f64, Vec<f64>)>,
+    in_force: Vec<f64>,
+    against: Vec<u32>,
+}
+
 /// The supervisor of one run.
 #[derive(Clone, Debug)]
 pub struct Supervisor {
@@ -105,6 +149,7 @@ pub struct Supervisor {
     trip: Option<Trip>,
     safe_s: Option<f64>,
     channels: Vec<Channel>,
+    motion: Motion,
     held: u32,
 }
 
@@ -116,6 +161,7 @@ impl Supervisor {
             trip: None,
             safe_s: None,
             channels: Vec::new(),
+            motion: Motion::default(),
             held: 0,
         }
     }
@@ -208,7 +254,58 @@ impl Supervisor {
                 }
             }
         }
+        if let Some((j, u, a)) = self.against(o) {
+            let p = &self.limits.plausibility;
+            let why = format!(
+                "actuator {j} pushed {u:.2} while its joint accelerated {:.0} deg/s² the other way over {} periods (limits {:.2}, {:.0} deg/s²)",
+                deg(a.abs()),
+                p.periods,
+                p.torque_nm,
+                deg(p.accel_radps2)
+            );
+            return self.trip_on(o.t_s, "supervisor.plausibility_torque_nm", why);
+        }
         self.stale(o)
+    }
+
+    /// The plausibility check: the actuator (its index), the torque in force and the
+    /// acceleration, when one has accelerated its joint the other way at `periods` instants in
+    /// a row.
+    fn against(&mut self, o: &Observation) -> Option<(usize, f64, f64)> {
+        let p = self.limits.plausibility;
+        let m = &mut self.motion;
+        let n = p.periods.max(1) as usize;
+        let mut oldest = match m.rates.len() > n {
+            true => m.rates.pop_front().map(|(_, v)| v).unwrap_or_default(),
+            false => Vec::new(),
+        };
+        oldest.clear();
+        oldest.extend_from_slice(o.rates_radps);
+        m.rates.push_back((o.t_s, oldest));
+        let in_force = std::mem::take(&mut m.in_force);
+        m.in_force.extend_from_slice(o.torques_nm);
+        let (t0, w0) = m.rates.front()?;
+        if !p.torque_nm.is_finite() || m.rates.len() <= n || o.t_s <= *t0 {
+            return None;
+        }
+        m.against.resize(in_force.len(), 0);
+        let mut hit = None;
+        for (j, (&u, (w, w0))) in in_force
+            .iter()
+            .zip(o.rates_radps.iter().zip(w0))
+            .enumerate()
+        {
+            let a = (w - w0) / (o.t_s - t0);
+            let count = &mut m.against[j];
+            *count = match u.abs() > p.torque_nm && a * u.signum() < -p.accel_radps2 {
+                true => *count + 1,
+                false => 0,
+            };
+            if *count >= p.periods && hit.is_none() {
+                hit = Some((j, u, a));
+            }
+        }
+        hit
     }
 
     /// A reading unchanged to the bit for `stale_s` while the reference moved by more than
@@ -281,5 +378,94 @@ impl Supervisor {
             self.safe_s = Some(t_s);
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const T: f64 = 0.002;
+
+    fn limits() -> Limits {
+        Limits {
+            enabled: true,
+            range_rad: Vec::new(),
+            end_stop_rad: 0.0,
+            max_speed_radps: 100.0,
+            max_force_n: 400.0,
+            max_torque_nm: 120.0,
+            following_rad: 1.0,
+            stale_s: 1.0,
+            plausibility: Plausibility {
+                torque_nm: 6.0,
+                accel_radps2: 6.0,
+                periods: 4,
+            },
+            watchdog_periods: 1,
+            safe_within_s: 0.1,
+            response: Response::TorqueOff,
+            ramp_s: 0.05,
+        }
+    }
+
+    /// Runs `n` instants of a joint at rate `w(k)` under torque `u(k)`; the first trip's
+    /// instant and key.
+    fn run(
+        limits: Limits,
+        n: usize,
+        w: impl Fn(usize) -> f64,
+        u: impl Fn(usize) -> f64,
+    ) -> Option<(usize, &'static str)> {
+        let mut s = Supervisor::new(limits);
+        for k in 0..n {
+            let (rate, torque, q) = ([w(k)], [u(k)], [k as f64 * 0.01]);
+            let o = Observation {
+                t_s: k as f64 * T,
+                angles_rad: &[],
+                rates_radps: &rate,
+                encoders_rad: &q,
+                reference_rad: None,
+                forces_n: &[],
+                torques_nm: &torque,
+                others: &[],
+            };
+            if let Some(t) = s.check(&o) {
+                return Some((k, t.key));
+            }
+        }
+        None
+    }
+
+    #[test]
+    fn a_joint_accelerating_against_a_large_torque_trips_after_the_window_and_the_periods() {
+        // From instant 10 on the joint accelerates at -20 rad/s² while the torque pushes +10.
+        let w = |k: usize| 3.0 - 20.0 * T * k.saturating_sub(10) as f64;
+        let hit = run(limits(), 40, w, |_| 10.0);
+        // The window (4 periods) must hold some of the fall before the acceleration is seen
+        // (the rate first drops at instant 11: at 11 its 4-period difference is a quarter of
+        // it, 5 rad/s²; at 12 10 rad/s²), then 4 instants in a row.
+        assert_eq!(hit, Some((15, "supervisor.plausibility_torque_nm")));
+    }
+
+    #[test]
+    fn a_torque_below_its_limit_or_with_the_motion_or_an_acceleration_within_the_counts_does_not_trip(
+    ) {
+        let against = |k: usize| 3.0 - 20.0 * T * k as f64;
+        assert_eq!(run(limits(), 100, against, |_| 5.9), None);
+        assert_eq!(run(limits(), 100, against, |_| -10.0), None);
+        // 5 rad/s² against: within the limit.
+        assert_eq!(
+            run(limits(), 100, |k| 3.0 - 5.0 * T * k as f64, |_| 10.0),
+            None
+        );
+        // Against for three instants at a time, with the motion for one: never four in a row.
+        let w = |k: usize| 3.0 - 20.0 * T * k as f64;
+        let u = |k: usize| if k.is_multiple_of(4) { -10.0 } else { 10.0 };
+        assert_eq!(run(limits(), 100, w, u), None);
+        // Off: an infinite torque limit.
+        let mut off = limits();
+        off.plausibility = Plausibility::OFF;
+        assert_eq!(run(off, 100, against, |_| 100.0), None);
     }
 }

@@ -9,7 +9,9 @@ use super::dynamics::LegModel;
 use crate::cosim::Timing;
 use crate::error::Result;
 use crate::physics::World;
-use crate::safety::{Class, Context, Observation, Output, Plan, Profile, Response, Safety};
+use crate::safety::{
+    Class, Context, Observation, Output, Plan, Plausibility, Profile, Response, Safety,
+};
 use crate::scenario::Scenario;
 use nalgebra::Vector4;
 
@@ -46,6 +48,7 @@ pub fn plan(scenario: &Scenario, file: &CableLegFile, path: &Trajectory) -> Resu
         max_torque_nm: 60.0,
         following_rad: 5f64.to_radians(),
         stale_s: 0.05,
+        plausibility: Plausibility::OFF,
         response: Response::Brake,
         // cable2 lifts the thigh (the exercise's largest tension).
         preferred: vec![(Class::Cable, 1), (Class::Actuator, 1)],

@@ -15,7 +15,9 @@ use super::controller::{Command, Sensors};
 use crate::cosim::Timing;
 use crate::error::Result;
 use crate::physics::World;
-use crate::safety::{Class, Context, Observation, Output, Plan, Profile, Response, Safety};
+use crate::safety::{
+    Class, Context, Observation, Output, Plan, Plausibility, Profile, Response, Safety,
+};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
 
@@ -64,6 +66,7 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
         // (0.25 s), their encoders unchanged while the reference moves: 0.1 s trips the
         // healthy passive run at 9.86 s, 0.3 s passes it.
         stale_s: 0.5,
+        plausibility: Plausibility::OFF,
         response: Response::Brake,
         // Pulley 1's motor and cable 1 lift the limb in flexion.
         preferred: Vec::new(),

@@ -276,7 +276,7 @@ impl Plant for SixbarPlant<'_> {
         let peak = self.setup.file.motor.peak_torque_nm;
         self.applied_nm = cmd.torque_nm.clamp(-peak, peak);
         if let Some(s) = self.safety.as_mut() {
-            s.supervise(sensors, cmd, self.sides.len(), trace.as_deref_mut());
+            s.supervise(sensors, cmd, trace.as_deref_mut());
         }
         let q = state.q[self.crank];
         let measured: Vec<Measured> = self

@@ -6,6 +6,14 @@
 //! encoder (its rate is the encoder's difference over a period), the crank's reference, the
 //! load cells and the commanded torque; the device does not measure the person's joints, so
 //! there is no end stop of theirs (the linkage is its own).
+//!
+//! Its defaults come from the encoder and the exercise: a reading is stale after two control
+//! periods ([`crate::safety::encoder_stale_s`]: at 131072 counts a turn and 2.95 rad/s a
+//! count passes every 16 µs, 123 of them in a 2 ms period); the motor is implausible when it
+//! pushes more than 5 % of its peak (6 N·m of 120: the healthy bundled exercises hold up to
+//! 7.4 N·m, but never that while the crank accelerates against it) and the crank accelerates
+//! the other way by more than two encoder counts of its rate over four periods
+//! ([`crate::safety::encoder_accel_radps2`]: 6.0 rad/s²), four instants in a row.
 
 use super::config::SixbarFile;
 use super::controller::{Command, Sensors};
@@ -13,7 +21,9 @@ use super::gait::Gait;
 use crate::cosim::{JointState, Timing};
 use crate::error::Result;
 use crate::physics::World;
-use crate::safety::{Class, Context, Observation, Output, Plan, Profile, Response, Safety};
+use crate::safety::{
+    Class, Context, Observation, Output, Plan, Plausibility, Profile, Response, Safety,
+};
 use crate::scenario::Scenario;
 use crate::trace::Trace;
 
@@ -24,6 +34,9 @@ pub const LOAD_CELLS: [&str; 4] = [
     "left_thigh_cell",
     "left_shank_cell",
 ];
+
+/// The plausibility check's window and instants in a row, control periods.
+const PLAUSIBLE_PERIODS: u32 = 4;
 
 /// The plan of the file's `[[fault]]` and `[supervisor]`, if it has either.
 pub fn plan(
@@ -47,6 +60,10 @@ pub fn plan(
         false => Vec::new(),
     };
     let peak = file.motor.peak_torque_nm;
+    let (period, count) = (
+        file.controller.period_s,
+        std::f64::consts::TAU / file.sensors.encoder_counts_per_turn,
+    );
     let profile = Profile {
         cables: Vec::new(),
         actuators: vec!["crank_motor".into()],
@@ -64,7 +81,12 @@ pub fn plan(
         max_force_n: 400.0,
         max_torque_nm: peak * 1.01,
         following_rad: 10f64.to_radians(),
-        stale_s: 0.05,
+        stale_s: crate::safety::encoder_stale_s(period, count, file.controller.speed_radps),
+        plausibility: Plausibility {
+            torque_nm: 0.05 * peak,
+            accel_radps2: crate::safety::encoder_accel_radps2(period, count, PLAUSIBLE_PERIODS),
+            periods: PLAUSIBLE_PERIODS,
+        },
         response: Response::TorqueOff,
         preferred: Vec::new(),
     };
@@ -78,6 +100,8 @@ pub struct CrankSafety {
     pub safety: Safety,
     last: Option<(f64, f64)>,
     dt_s: f64,
+    /// The load cells the device has (none on the empty trainer).
+    cells: usize,
 }
 
 impl CrankSafety {
@@ -87,6 +111,10 @@ impl CrankSafety {
             safety,
             last: None,
             dt_s: setup.schedule.dt_s,
+            cells: setup
+                .safety
+                .as_ref()
+                .map_or(0, |p| p.profile.load_cells.len()),
         }
     }
 
@@ -124,15 +152,9 @@ impl CrankSafety {
     }
 
     /// The supervisor's checks: the crank encoder against its reference, its rate, the load
-    /// cells, the commanded torque.
+    /// cells (those the device has), the commanded torque.
     /// Its events (and the faults') go into `trace`'s log when there is one.
-    pub fn supervise(
-        &mut self,
-        s: &Sensors,
-        cmd: &Command,
-        legs: usize,
-        trace: Option<&mut Trace>,
-    ) {
+    pub fn supervise(&mut self, s: &Sensors, cmd: &Command, trace: Option<&mut Trace>) {
         let rate = match self.last {
             Some((t, q)) if s.t_s > t => (s.crank_rad - q) / (s.t_s - t),
             _ => 0.0,
@@ -141,8 +163,8 @@ impl CrankSafety {
         let cells: Vec<f64> = s
             .load_cells_n
             .iter()
-            .take(legs)
             .flatten()
+            .take(self.cells)
             .copied()
             .collect();
         self.safety.supervise(&Observation {
