@@ -305,6 +305,11 @@ pub struct SupervisorSection {
     /// A controlled stop's ramp, s (default 0.05).
     #[serde(default)]
     pub ramp_s: Option<f64>,
+    /// Cable lengths: it trips when a winch's measured cable length and the length the
+    /// encoders predict through the device's geometry differ by more than this, m (default
+    /// the robot's; only a robot whose winches measure their cables: the cable leg, 0.003).
+    #[serde(default)]
+    pub cable_length_error_m: Option<f64>,
 }
 
 fn enabled() -> bool {

@@ -184,19 +184,17 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
     }
 }
 
-/// What the supervisor cannot prevent, named in the README: the matrix's exceptions (a
-/// drifting encoder no other sensor contradicts; the patient's own jerk, which the robot's
-/// stop does not stop; the six-bar's harm done within the first periods of a stuck encoder or
+/// What the supervisor cannot prevent, named in the README: the matrix's exceptions (the
+/// cable leg's patient's own jerk or spasm, which the brakes hold only as far as the cables
+/// pull, the knee pressed onto its hyperextension stop; the six-bar's harm done within the first periods of a stuck encoder or
 /// a sign flip, before any check can see it; ROMRES's limb falling when a cable snaps or goes
 /// slack, which no brake of the other cable can hold, and the tension a stuck pulley encoder
 /// winds up, 1-3 N past the limit by the time the brake holds the pulley).
 fn unseen(robot: &str, kind: FaultKind) -> bool {
     matches!(
         (robot, kind),
-        (
-            "cable_leg",
-            FaultKind::EncoderDrift | FaultKind::Jerk | FaultKind::Spasm
-        ) | ("sixbar", FaultKind::SignFlip | FaultKind::EncoderStuck)
+        ("cable_leg", FaultKind::Jerk | FaultKind::Spasm)
+            | ("sixbar", FaultKind::SignFlip | FaultKind::EncoderStuck)
             | (
                 "romres",
                 FaultKind::CableSnap | FaultKind::CableSlack | FaultKind::EncoderStuck
@@ -263,6 +261,71 @@ fn check_matrix(
 #[test]
 fn the_cable_legs_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_harm() {
     check_matrix(LEG, &["scenario.duration_s=8.0"], &[5.5], true);
+}
+
+/// The cable leg's winches measure their cables' lengths: an encoder drifting at 0.1 rad/s
+/// (5.7 deg/s) is caught by `supervisor.cable_length_error_m` within 0.15 s, before the leg
+/// leaves its range; the supervisor off, the controller drives the leg more than 5 deg out.
+#[test]
+fn the_cable_legs_winch_lengths_catch_a_drifting_encoder_before_the_leg_leaves_its_range() {
+    let base = scenario(LEG, &[]);
+    for joint in ["hip", "knee"] {
+        let run = |on| {
+            let s = with_fault(&base, on, FaultKind::EncoderDrift, Some(joint), 5.5);
+            rehabsim::robots::simulate(&s, false).unwrap().metrics
+        };
+        let on = run(true);
+        let detected = on.get("safety.detected_s").unwrap();
+        assert_eq!(
+            on.get_text("safety.detected_by"),
+            Some("supervisor.cable_length_error_m"),
+            "{joint}"
+        );
+        assert!(
+            detected > 5.5 && detected - 5.5 < 0.15,
+            "{joint}: {detected} s"
+        );
+        // 0.10 deg: the healthy run's own start (the knee at 0.06 s).
+        let excursion = on.get("safety.excursion_deg").unwrap();
+        assert!(excursion < 0.2, "{joint}: {excursion} deg");
+        assert_eq!(on.get("safety.ended_safe"), Some(1.0), "{joint}");
+        // Off: the hip 12 deg out, the knee pressed onto its hyperextension stop.
+        let off = run(false);
+        let excursion = off.get("safety.excursion_deg").unwrap();
+        assert!(excursion > 5.01, "{joint} off: {excursion} deg");
+        assert_eq!(off.get("safety.ended_safe"), Some(0.0), "{joint} off");
+    }
+}
+
+/// The healthy cable-leg exercises, with the supervisor watching and their winches' lengths
+/// noisy (0.5 mm) on top of the encoders' own noise, never trip the cable-length check.
+#[test]
+fn healthy_cable_leg_runs_never_trip_the_cable_length_check() {
+    for file in [
+        LEG,
+        "scenarios/cable_leg_passive_improved_robust.toml",
+        "scenarios/cable_leg_active_assistive_improved_robust.toml",
+        "scenarios/cable_leg_active_resistive.toml",
+        "scenarios/cable_leg_passive_spastic.toml",
+    ] {
+        let base = scenario(file, &["sensors.cable_length_noise_m=0.0005"]);
+        let s = matrix::variant(&base, false, None).unwrap();
+        let o = rehabsim::robots::simulate(&s, false).unwrap();
+        assert_eq!(
+            o.metrics.get("safety.detected_s"),
+            None,
+            "{file}: {:?}",
+            o.metrics.get_text("safety.detected_by")
+        );
+    }
+    let e = Scenario::load(
+        &common::repo("scenarios/sixbar_encoder_stuck.toml"),
+        &["supervisor.cable_length_error_m=0.003".to_string()],
+    )
+    .and_then(|s| rehabsim::robots::simulate(&s, false))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("supervisor.cable_length_error_m"), "{e}");
 }
 
 #[test]

@@ -21,6 +21,8 @@ pub mod stream {
     pub const BODY: u64 = 4;
     /// Faults' draws (a load cell's noise burst, `crate::safety`).
     pub const FAULTS: u64 = 5;
+    /// The winches' cable-length encoders (the cable leg's supervisor, `crate::safety`).
+    pub const WINCHES: u64 = 6;
 }
 
 /// The generator of stream `stream` of seed `seed`.

@@ -69,6 +69,9 @@ pub struct Profile {
     /// The target `rehabsim faults` gives a kind of each class (an index among the class's
     /// names; the first where not listed): the cable or motor that carries the exercise.
     pub preferred: Vec<(Class, usize)>,
+    /// Default cable-length tolerance, m, of a robot whose winches measure their cables
+    /// (`None`: they do not, and `supervisor.cable_length_error_m` is an error).
+    pub cable_length_m: Option<f64>,
 }
 
 impl Profile {
@@ -210,6 +213,15 @@ impl Safety {
         if let Some(trip) = self.supervisor.check(o) {
             let text = trip_text(trip, enabled);
             self.events.push((o.t_s, text));
+        }
+    }
+
+    /// The supervisor's cable-length check at a control instant ([`Supervisor::check_lengths`]).
+    pub fn supervise_lengths(&mut self, t_s: f64, measured_m: &[f64], predicted_m: &[f64]) {
+        let enabled = self.supervisor.limits().enabled;
+        if let Some(trip) = self.supervisor.check_lengths(t_s, measured_m, predicted_m) {
+            let text = trip_text(trip, enabled);
+            self.events.push((t_s, text));
         }
     }
 

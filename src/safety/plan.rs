@@ -180,6 +180,7 @@ pub fn check_supervisor(
         safe_within_s: None,
         response: None,
         ramp_s: None,
+        cable_length_error_m: None,
     };
     let s = s.unwrap_or(&default);
     let mut range_rad = p.range_rad.clone();
@@ -239,6 +240,17 @@ pub fn check_supervisor(
     if response == Response::Stop && ramp > within {
         return Err(scenario.error_at("supervisor.ramp_s", format!("supervisor.ramp_s = {ramp} is longer than supervisor.safe_within_s = {within}: the controlled stop could never reach the safe state in time")));
     }
+    let key = "supervisor.cable_length_error_m";
+    let cable_length_m = match (s.cable_length_error_m, p.cable_length_m) {
+        (Some(_), None) => {
+            let why = format!("{key}: the robot's winches do not measure their cables");
+            return Err(scenario.error_at(key, why));
+        }
+        (v, d) => v.or(d),
+    };
+    if let Some(v) = cable_length_m {
+        positive("cable_length_error_m", v)?;
+    }
     Ok(Limits {
         enabled: s.enabled,
         range_rad,
@@ -252,5 +264,6 @@ pub fn check_supervisor(
         safe_within_s: within,
         response,
         ramp_s: ramp,
+        cable_length_m,
     })
 }

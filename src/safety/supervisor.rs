@@ -13,7 +13,10 @@
 //!   of the joint: a stuck or drifting encoder, a lost actuator, a snapped cable all show here);
 //! - `supervisor.stale_s`: a reading unchanged, to the bit, for that long while the reference
 //!   moves (a stuck encoder, a dropped-out or saturated load cell);
-//! - `supervisor.watchdog_periods`: the command held longer than that many control periods.
+//! - `supervisor.watchdog_periods`: the command held longer than that many control periods;
+//! - `supervisor.cable_length_error_m`: a winch's measured cable length against the length the
+//!   encoders predict through the device's geometry ([`Supervisor::check_lengths`]; a drifting
+//!   encoder the controller makes follow the path shows here).
 
 use super::config::Response;
 
@@ -44,6 +47,8 @@ pub struct Limits {
     pub response: Response,
     /// A controlled stop's ramp, s.
     pub ramp_s: f64,
+    /// Cable-length tolerance, m (`None`: the winches do not measure their cables).
+    pub cable_length_m: Option<f64>,
 }
 
 /// What the supervisor reads at a control instant: the device's measurements and its command.
@@ -209,6 +214,33 @@ impl Supervisor {
             }
         }
         self.stale(o)
+    }
+
+    /// The cable lengths the winches measured at `t_s` against those the encoders predict
+    /// through the device's own geometry, m, cable by cable. Returns the trip when it trips now.
+    pub fn check_lengths(
+        &mut self,
+        t_s: f64,
+        measured_m: &[f64],
+        predicted_m: &[f64],
+    ) -> Option<&Trip> {
+        let tolerance = self.limits.cable_length_m?;
+        if self.trip.is_some() {
+            return None;
+        }
+        let (i, d) = measured_m
+            .iter()
+            .zip(predicted_m)
+            .map(|(m, p)| m - p)
+            .enumerate()
+            .find(|(_, d)| d.abs() > tolerance)?;
+        let why = format!(
+            "cable {} measured {:+.2} mm from the length its encoders predict (limit {:.2} mm)",
+            i + 1,
+            d * 1e3,
+            tolerance * 1e3
+        );
+        self.trip_on(t_s, "supervisor.cable_length_error_m", why)
     }
 
     /// A reading unchanged to the bit for `stale_s` while the reference moved by more than

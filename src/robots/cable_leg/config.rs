@@ -293,6 +293,8 @@ pub struct SensorSection {
     pub rate_noise_radps: f64,
     /// Torque meter noise, N·m.
     pub torque_noise_nm: f64,
+    /// The winches' cable-length noise, m (read only by the supervisor's cable-length check).
+    pub cable_length_noise_m: f64,
 }
 
 /// `[metrics]`.

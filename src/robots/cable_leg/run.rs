@@ -148,7 +148,7 @@ impl Plant for LegPlant<'_, '_> {
     type Sensors = Sensors;
     type Command = Command;
 
-    fn sense(&mut self, _world: &World, state: &JointState, at: ControlInstant) -> Sensors {
+    fn sense(&mut self, world: &World, state: &JointState, at: ControlInstant) -> Sensors {
         let (q, qd) = self.q_of(state);
         let s = &self.setup.file.sensors;
         let n = &mut self.noise;
@@ -165,7 +165,14 @@ impl Plant for LegPlant<'_, '_> {
             torque_meter_prev: self.meter,
         };
         match self.safety.as_mut() {
-            Some(leg) => super::safety::sensed(&mut leg.safety, sensors),
+            Some(leg) => {
+                let c = &self.setup.cables;
+                leg.sense_winches(
+                    world,
+                    std::array::from_fn(|i| (c[i].attachment, c[i].anchor)),
+                );
+                super::safety::sensed(&mut leg.safety, sensors)
+            }
             None => sensors,
         }
     }
@@ -190,6 +197,7 @@ impl Plant for LegPlant<'_, '_> {
         let (q, qd) = self.q_of(state);
         if let Some(leg) = self.safety.as_mut() {
             super::safety::supervise(&mut leg.safety, &self.path, sensors, cmd, &self.setup.truth);
+            leg.check_lengths(sensors.t_s, &sensors.q);
         }
         let period = self.setup.schedule.dt_s * self.setup.schedule.steps_per_control as f64;
         if let Patient::Assistive(p) = &mut self.patient {
@@ -527,10 +535,13 @@ impl Setup {
                 forces_n: Vec::new(),
                 patient_nm: Vec::new(),
             }),
-            safety: self
-                .safety
-                .as_ref()
-                .map(|p| super::safety::LegSafety::new(p.start(seed))),
+            safety: self.safety.as_ref().map(|p| {
+                super::safety::LegSafety::new(p.start(seed)).with_winches(
+                    self.estimate(),
+                    seed,
+                    self.file.sensors.cable_length_noise_m,
+                )
+            }),
         };
         let outcome = cosim::run(
             &self.model,

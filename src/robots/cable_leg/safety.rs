@@ -2,10 +2,16 @@
 //! cables, each on its winch; hip and knee encoders; the two torque meters; the patient's hip
 //! and knee), its exercise's range (the path's, θ_d ∈ [0, 2A] per joint), its default limits,
 //! and its response: a controlled stop ramps every cable to its pre-tension f_min.
+//!
+//! Its winches measure each cable's length (a new sensor of the plant: the engine's
+//! anchor–cuff distance plus `sensors.cable_length_noise_m`, on its own noise stream); the
+//! supervisor compares them with the lengths the encoders predict through the controller's
+//! model of the leg ([`CABLE_LENGTH_ERROR_M`]).
 
 use super::config::CableLegFile;
 use super::controller::{CableLimits, Command, Sensors, Trajectory};
 use super::dynamics::LegModel;
+use crate::cosim::noise::{stream, Gaussian};
 use crate::cosim::Timing;
 use crate::error::Result;
 use crate::physics::World;
@@ -49,9 +55,16 @@ pub fn plan(scenario: &Scenario, file: &CableLegFile, path: &Trajectory) -> Resu
         response: Response::Brake,
         // cable2 lifts the thigh (the exercise's largest tension).
         preferred: vec![(Class::Cable, 1), (Class::Actuator, 1)],
+        cable_length_m: Some(CABLE_LENGTH_ERROR_M),
     };
     Plan::new(scenario, &file.fault, file.supervisor.as_ref(), profile)
 }
+
+/// The default cable-length tolerance, m (`supervisor.cable_length_error_m`): the plant's
+/// cables do not stretch and the controller's model has the device's geometry, so a healthy
+/// run's winch lengths and encoder-predicted lengths agree to their noise; a drift δ of an
+/// encoder moves a cable's predicted length by its moment arm times δ.
+pub const CABLE_LENGTH_ERROR_M: f64 = 0.003;
 
 /// The percent of the path's cycle at `t_s`.
 pub fn gait_percent(path: &Trajectory, t_s: f64) -> f64 {
@@ -112,6 +125,58 @@ pub fn supervise(
     });
 }
 
+/// The winches' cable lengths and the model they are checked against.
+#[derive(Clone, Debug)]
+struct Winches {
+    /// The controller's model estimate of the leg (its geometry predicts the lengths).
+    model: LegModel,
+    noise: Gaussian,
+    noise_m: f64,
+    /// The lengths measured at the last control instant, m.
+    measured_m: Option<[f64; 4]>,
+}
+
+impl LegSafety {
+    /// With winches measuring their cables (noise `noise_m`, m, on the seed's own stream)
+    /// for the supervisor to check against `model`'s geometry.
+    pub fn with_winches(mut self, model: LegModel, seed: u64, noise_m: f64) -> LegSafety {
+        self.winches = Some(Winches {
+            model,
+            noise: Gaussian::new(seed, stream::WINCHES),
+            noise_m,
+            measured_m: None,
+        });
+        self
+    }
+
+    /// At a control instant: the winches read their cables' lengths in the engine.
+    pub fn sense_winches(&mut self, world: &World, cables: [(usize, usize); 4]) {
+        if let Some(w) = self.winches.as_mut() {
+            let sd = w.noise_m;
+            w.measured_m = Some(std::array::from_fn(|i| {
+                w.noise.add(length(world, cables[i]).0, sd)
+            }));
+        }
+    }
+
+    /// The supervisor's check of the winches' lengths against those the encoders `q`
+    /// predict through the model's geometry (anchor to cuff).
+    pub fn check_lengths(&mut self, t_s: f64, q: &[f64; 2]) {
+        let Some(w) = self.winches.as_ref() else {
+            return;
+        };
+        let Some(measured) = w.measured_m else {
+            return;
+        };
+        let predicted: [f64; 4] = std::array::from_fn(|i| {
+            let a = w.model.attachment(q, i);
+            let p = w.model.cables[i].anchor_m;
+            (p[0] - a[0]).hypot(p[1] - a[1])
+        });
+        self.safety.supervise_lengths(t_s, &measured, &predicted);
+    }
+}
+
 /// A braked winch's cable: its stiffness (3 mm polypropylene over about a metre, with the
 /// winch's own compliance), N/m, and damping, N·s/m. The brake slips at the cable's f_max.
 pub const BRAKE_STIFFNESS_N_PER_M: f64 = 5000.0;
@@ -125,6 +190,8 @@ pub struct LegSafety {
     pub safety: Safety,
     /// Each cable's locked length less its tension's stretch at the lock, m.
     locked_m: Option<[f64; 4]>,
+    /// The winches' length sensors, if the run has them.
+    winches: Option<Winches>,
 }
 
 impl LegSafety {
@@ -133,6 +200,7 @@ impl LegSafety {
         LegSafety {
             safety,
             locked_m: None,
+            winches: None,
         }
     }
 }

@@ -392,6 +392,12 @@ fn check_body_and_sensors(scenario: &Scenario, file: &CableLegFile) -> Result<()
             ("angle_noise_rad", s.angle_noise_rad, 0.0..1.0, noise),
             ("rate_noise_radps", s.rate_noise_radps, 0.0..100.0, noise),
             ("torque_noise_nm", s.torque_noise_nm, 0.0..1e3, noise),
+            (
+                "cable_length_noise_m",
+                s.cable_length_noise_m,
+                0.0..0.1,
+                noise,
+            ),
         ],
     )
 }

@@ -67,6 +67,7 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
         response: Response::Brake,
         // Pulley 1's motor and cable 1 lift the limb in flexion.
         preferred: Vec::new(),
+        cable_length_m: None,
     };
     Plan::new(scenario, &file.fault, file.supervisor.as_ref(), profile)
 }

@@ -67,6 +67,7 @@ pub fn plan(
         stale_s: 0.05,
         response: Response::TorqueOff,
         preferred: Vec::new(),
+        cable_length_m: None,
     };
     Plan::new(scenario, &file.fault, file.supervisor.as_ref(), profile)
 }
