@@ -89,6 +89,7 @@ pub fn plan(
         },
         response: Response::TorqueOff,
         preferred: Vec::new(),
+        cable_length_m: None,
     };
     Plan::new(scenario, &file.fault, file.supervisor.as_ref(), profile)
 }
