@@ -23,7 +23,9 @@ struct Point {
 }
 
 fn scenario(file: &str, p: &Point) -> Result<Scenario, String> {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
     let set = vec![
         format!("physics.solver_iterations={}", p.substeps),
         format!("physics.pgs_iterations={}", p.sweeps),
@@ -57,7 +59,9 @@ fn bundled(robot: &str) -> Result<(usize, usize), String> {
         "sixbar" => "sixbar_passive.toml",
         _ => "sixbar_bilateral_passive.toml",
     };
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios").join(file);
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
     let v: toml::Value = toml::from_str(&text).map_err(|e| e.to_string())?;
     let key = |k: &str, default: i64| {
@@ -78,7 +82,12 @@ fn main() -> Result<(), String> {
     let mut points = Vec::new();
     for (n, line) in text.lines().enumerate().skip(1) {
         let f: Vec<&str> = line.split(',').collect();
-        let bad = || format!("{input}:{}: expected robot,substeps,sweeps,instructions", n + 1);
+        let bad = || {
+            format!(
+                "{input}:{}: expected robot,substeps,sweeps,instructions",
+                n + 1
+            )
+        };
         let [robot, n_sub, n_sw, instr] = f.as_slice() else {
             return Err(bad());
         };
@@ -107,10 +116,12 @@ fn main() -> Result<(), String> {
             "{},{},{},{:.0},{a:.6},{}\n",
             p.robot, p.substeps, p.sweeps, p.instructions, b as u8
         );
-        by_robot
-            .entry(p.robot.clone())
-            .or_default()
-            .push((p.substeps, p.sweeps, p.instructions / 1e3, a));
+        by_robot.entry(p.robot.clone()).or_default().push((
+            p.substeps,
+            p.sweeps,
+            p.instructions / 1e3,
+            a,
+        ));
     }
     std::fs::write(out.join("frontier.csv"), csv).map_err(|e| e.to_string())?;
     for (robot, pts) in &by_robot {
@@ -138,7 +149,11 @@ fn main() -> Result<(), String> {
             v.sort_by(|a, b| a.0.total_cmp(&b.0));
             v
         };
-        let one: Vec<(f64, f64)> = pts.iter().filter(|p| p.1 == 1).map(|p| (p.2, p.3)).collect();
+        let one: Vec<(f64, f64)> = pts
+            .iter()
+            .filter(|p| p.1 == 1)
+            .map(|p| (p.2, p.3))
+            .collect();
         if one.len() > 1 {
             series.push(("1 sweep per substep, substeps vary".into(), sorted(one)));
         }
