@@ -438,6 +438,7 @@ mod tests {
             safe_within_s: 0.1,
             response: Response::TorqueOff,
             ramp_s: 0.05,
+            cable_length_m: None,
         }
     }
 
