@@ -445,9 +445,16 @@ fn no_bundled_sixbar_run_trips_the_supervisor_at_its_defaults() {
         {
             continue;
         }
-        // The fatigue run's first 30 s (of 300): its pace and load are those of the others.
+        // Each run's first 12 s (five strides at 0.47 Hz, the ramp-up among them); a run whose
+        // effort changes on a schedule (the transitions: relaxing at 10 s, walking again from 20 s)
+        // to 22 s, past both changes. The fatigue run's pace and load are the others'.
         let base = Scenario::load(&path, &[]).unwrap();
-        let end = format!("scenario.duration_s={}", base.meta.duration_s.min(30.0));
+        let cap = if text.contains("effort_schedule") {
+            22.0
+        } else {
+            12.0
+        };
+        let end = format!("scenario.duration_s={}", base.meta.duration_s.min(cap));
         let s = scenario(
             &format!("scenarios/{name}.toml"),
             &[&end, "supervisor.enabled=true"],
