@@ -294,6 +294,7 @@ impl Prepared for ToySetup {
         rehabsim::robots::Common {
             record_by_default: true,
             reference: &self.file.reference,
+            fmi: None,
         }
     }
     fn own_metric_names(&self) -> Vec<String> {

@@ -153,6 +153,13 @@ pub struct Loop<'a> {
     pub schedule: &'a crate::cosim::Schedule,
 }
 
+impl<'a> Loop<'a> {
+    /// The loop of `model` run on `schedule`.
+    pub fn new(model: &'a PlanarModel, schedule: &'a crate::cosim::Schedule) -> Self {
+        Loop { model, schedule }
+    }
+}
+
 /// A name as an FMI structured-name identifier: letters, digits and `_`, not starting with a
 /// digit.
 pub fn identifier(name: &str) -> String {

@@ -113,6 +113,9 @@ pub struct Common<'a> {
     pub record_by_default: bool,
     /// `[reference]`: published figures by metric key.
     pub reference: &'a std::collections::BTreeMap<String, f64>,
+    /// The model and schedule of the scenario's loop, for an FMU of its plant
+    /// ([`Prepared::fmi_loop`]); `None`: the robot offers no FMU.
+    pub fmi: Option<fmi::Loop<'a>>,
 }
 
 /// A robot described by its functions: the registry's entries (a robot needing more can
@@ -196,9 +199,9 @@ pub trait Prepared: Send + Sync {
     }
 
     /// The model and schedule of the scenario's loop, for an FMU of its plant with the robot's
-    /// controller inside (`rehabsim fmu --controller-inside`); `None`: no FMU.
+    /// controller inside (`rehabsim fmu --controller-inside`): [`Common::fmi`].
     fn fmi_loop(&self) -> Option<fmi::Loop<'_>> {
-        None
+        self.common().fmi
     }
 
     /// The robot's external-controller face for an FMU (`src/robots/<robot>/fmi.rs`); `None`:

@@ -42,6 +42,7 @@ impl Prepared for Setup {
         crate::robots::Common {
             record_by_default: self.file.record.enabled,
             reference: &self.file.reference,
+            fmi: Some(crate::robots::fmi::Loop::new(&self.model, &self.schedule)),
         }
     }
     fn own_metric_names(&self) -> Vec<String> {
@@ -51,12 +52,6 @@ impl Prepared for Setup {
     }
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         run::run(self, keep_trace, sink)
-    }
-    fn fmi_loop(&self) -> Option<crate::robots::fmi::Loop<'_>> {
-        Some(crate::robots::fmi::Loop {
-            model: &self.model,
-            schedule: &self.schedule,
-        })
     }
     fn fmi_external(&self) -> Option<&dyn crate::robots::fmi::External> {
         Some(self)

@@ -52,6 +52,7 @@ impl Prepared for Setup {
         crate::robots::Common {
             record_by_default: self.file.record.enabled,
             reference: &self.file.reference,
+            fmi: Some(crate::robots::fmi::Loop::new(&self.model, &self.schedule)),
         }
     }
 
@@ -66,12 +67,5 @@ impl Prepared for Setup {
 
     fn run(&self, keep_trace: bool, sink: Option<&mut dyn TraceSink>) -> Result<RunOutput> {
         Setup::run(self, keep_trace, sink)
-    }
-
-    fn fmi_loop(&self) -> Option<crate::robots::fmi::Loop<'_>> {
-        Some(crate::robots::fmi::Loop {
-            model: &self.model,
-            schedule: &self.schedule,
-        })
     }
 }
