@@ -64,13 +64,12 @@ fn bundled(robot: &str) -> Result<(usize, usize), String> {
         .join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| e.to_string())?;
     let v: toml::Value = toml::from_str(&text).map_err(|e| e.to_string())?;
-    let key = |k: &str, default: i64| {
-        v.get("physics")
-            .and_then(|p| p.get(k))
-            .and_then(toml::Value::as_integer)
-            .unwrap_or(default) as usize
+    // The file's [physics] with the section's own defaults for what it leaves out.
+    let p: rehabsim::scenario::PhysicsSection = match v.get("physics") {
+        Some(t) => t.clone().try_into().map_err(|e| format!("{file}: {e}"))?,
+        None => Default::default(),
     };
-    Ok((key("solver_iterations", 4), key("pgs_iterations", 1)))
+    Ok((p.solver_iterations, p.pgs_iterations))
 }
 
 fn main() -> Result<(), String> {

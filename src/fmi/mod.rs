@@ -161,20 +161,16 @@ impl Layout {
 
 /// The truth outputs of a model: every joint's coordinate and rate, from the engine.
 pub fn truth_signals(model: &PlanarModel) -> Vec<Signal> {
-    let mut out = Vec::new();
-    for j in &model.joints {
-        let (q, qd, _, what) = crate::robots::fmi::joint_units(j.kind);
-        let name = identifier(&j.name);
-        out.push(Signal::new(
-            format!("truth.{name}.q"),
-            q,
-            format!("Truth (engine, no noise): joint '{}' {what}", j.name),
-        ));
-        out.push(Signal::new(
-            format!("truth.{name}.qd"),
-            qd,
-            format!("Truth (engine, no noise): joint '{}' rate", j.name),
-        ));
-    }
-    out
+    model
+        .joints
+        .iter()
+        .flat_map(|j| {
+            crate::robots::fmi::joint_signals(
+                "truth",
+                j,
+                |what| format!("Truth (engine, no noise): joint '{}' {what}", j.name),
+                format!("Truth (engine, no noise): joint '{}' rate", j.name),
+            )
+        })
+        .collect()
 }

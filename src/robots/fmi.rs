@@ -63,6 +63,23 @@ pub fn joint_units(kind: JointKind) -> (&'static str, &'static str, &'static str
     }
 }
 
+/// A joint's coordinate and rate as the signals `<prefix>.<joint>.q` and `<prefix>.<joint>.qd`,
+/// in the joint's units; `describe(what)` gives the coordinate's description from `"angle"` or
+/// `"position"`, and `rate` the rate's.
+pub fn joint_signals(
+    prefix: &str,
+    joint: &crate::model::Joint,
+    describe: impl FnOnce(&str) -> String,
+    rate: String,
+) -> [Signal; 2] {
+    let (q, qd, _, what) = joint_units(joint.kind);
+    let name = identifier(&joint.name);
+    [
+        Signal::new(format!("{prefix}.{name}.q"), q, describe(what)),
+        Signal::new(format!("{prefix}.{name}.qd"), qd, rate),
+    ]
+}
+
 /// The host's side of a [`Remote`] controller: at every control instant, the outputs (what the
 /// sensors read) go out and the inputs (the next command) come back.
 pub trait Port {

@@ -9,7 +9,7 @@ use super::controller::{Command, Sensors};
 use super::setup::Setup;
 use crate::error::Result;
 use crate::model::JointKind;
-use crate::robots::fmi::{identifier, joint_units, External, Port, Remote, Signal};
+use crate::robots::fmi::{identifier, joint_signals, joint_units, External, Port, Remote, Signal};
 use crate::robots::RunOutput;
 
 /// A limit for a description: `∞` reads as "none".
@@ -100,7 +100,6 @@ impl External for Setup {
         let hw = &self.hardware;
         let mut v = Vec::new();
         for (i, j) in self.device.joints.iter().enumerate() {
-            let (q, qd, _, what) = joint_units(j.kind);
             let per = match j.kind {
                 JointKind::Revolute { .. } => "revolution",
                 JointKind::Prismatic { .. } => "metre",
@@ -109,15 +108,10 @@ impl External for Setup {
                 Some(e) => format!("its encoder, quantised to {} counts per {per}", e.counts),
                 None => "no encoder in the URDF, the engine's coordinate".into(),
             };
-            let n = identifier(&j.name);
-            v.push(Signal::new(
-                format!("sensed.{n}.q"),
-                q,
-                format!("Sensed {what} of joint '{}' ({sensed})", j.name),
-            ));
-            v.push(Signal::new(
-                format!("sensed.{n}.qd"),
-                qd,
+            v.extend(joint_signals(
+                "sensed",
+                j,
+                |what| format!("Sensed {what} of joint '{}' ({sensed})", j.name),
                 format!("Sensed rate of joint '{}' (the engine's)", j.name),
             ));
         }
