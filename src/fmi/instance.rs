@@ -298,17 +298,27 @@ impl Instance {
             .collect()
     }
 
-    /// Resumes the run with `go` to its next control instant and takes its outputs.
+    /// Resumes the run with `go` to its next control instant and takes its outputs; the run's
+    /// instant must be the FMU's time after the step (`Go::Step`'s periods on from now).
     fn advance(&mut self, go: Go) -> Result<(), String> {
         let t = self.time_s();
+        let after = match &go {
+            Go::Step(_, n) => (self.instants + n) as f64 * self.layout.period_s,
+            Go::Stop => t,
+        };
         let Some(w) = self.worker.as_mut() else {
             return Err("no run".into());
         };
         match w.resume(go)? {
             Some(msg) => {
                 let first = self.layout.refs(Causality::Input).len();
+                if (msg.t_s - after).abs() > 1e-9 * after.max(1.0) {
+                    return Err(format!(
+                        "the run is at t = {} s where the FMU expects {after} s: out of step",
+                        msg.t_s
+                    ));
+                }
                 self.values[first..first + msg.values.len()].copy_from_slice(&msg.values);
-                let _ = msg.t_s;
                 Ok(())
             }
             None => {

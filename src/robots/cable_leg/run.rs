@@ -501,13 +501,7 @@ impl Setup {
             )),
             (None, _) => Patient::Passive,
         };
-        let (rec, trace) = match keep_trace {
-            true => {
-                let (r, t) = Recorder::declare(self);
-                (Some(r), Some(t))
-            }
-            false => (None, None),
-        };
+        let (rec, trace) = keep_trace.then(|| Recorder::declare(self)).unzip();
         let [hip, knee] = self.joint_index;
         let mut plant = LegPlant {
             setup: self,

@@ -469,7 +469,7 @@ impl Setup {
         world.set_state(&q0, &qd0)?;
         let crank = self.linkage.index.joints[0];
         let (figures, observed) = self.observers(keep_trace || sink.is_some());
-        let (rec, trace) = observed.map_or((None, None), |(r, t)| (Some(r), Some(t)));
+        let (rec, trace) = observed.unzip();
         let f = &self.file;
         let mut plant = SixbarPlant {
             setup: self,

@@ -174,13 +174,7 @@ impl Setup {
         let q0 = self.protocol.desired(0.0).0;
         world.set_state(&[q0], &[0.0])?;
         let seed = self.file.scenario.seed;
-        let (rec, trace) = match keep_trace {
-            true => {
-                let (r, t) = Recorder::declare(self);
-                (Some(r), Some(t))
-            }
-            false => (None, None),
-        };
+        let (rec, trace) = keep_trace.then(|| Recorder::declare(self)).unzip();
         let mut plant = StretchPlant {
             setup: self,
             patient: self

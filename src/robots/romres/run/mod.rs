@@ -528,13 +528,7 @@ impl Setup {
         let period = self.schedule.dt_s * self.schedule.steps_per_control as f64;
         let delay = (self.file.sensors.inclinometer_delay_s / period).round() as usize;
         let pushes = self.pushes();
-        let (rec, trace) = match keep_trace {
-            true => {
-                let (r, t) = Recorder::declare(self);
-                (Some(r), Some(t))
-            }
-            false => (None, None),
-        };
+        let (rec, trace) = keep_trace.then(|| Recorder::declare(self)).unzip();
         let mut plant = RomresPlant {
             setup: self,
             cables,
