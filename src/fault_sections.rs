@@ -283,6 +283,12 @@ pub struct SupervisorSection {
     /// Interaction-force limit (cuffs, braces, splint), N (default the robot's).
     #[serde(default)]
     pub max_force_n: Option<f64>,
+    /// The force check's look-ahead: a load cell trips when its reading plus its rise over
+    /// this long (the reading's rate since the last control instant, when rising) passes
+    /// `max_force_n`, s (default the robot's: ROMRES's 5 ms, the time its brakes take to hold a
+    /// pulley winding up a cable; 0, the reading alone, on the cable leg and the six-bar).
+    #[serde(default)]
+    pub force_lead_s: Option<f64>,
     /// Actuator torque (or tension) limit at the joints, N·m (default the robot's).
     #[serde(default)]
     pub max_torque_nm: Option<f64>,

@@ -43,12 +43,21 @@ pub struct Row {
     pub onset_s: f64,
     /// The run's metrics (`safety.*` among them).
     pub metrics: Metrics,
+    /// Why the run stopped before its end (the physics diverged), if it did.
+    pub incomplete: Option<String>,
 }
 
 impl Row {
     /// A `safety.` metric of the row.
     pub fn get(&self, key: &str) -> Option<f64> {
         self.metrics.get(&format!("safety.{key}"))
+    }
+
+    /// Whether the case ended safe: its run reached the end and its harm stayed in bounds
+    /// (`safety.ended_safe`); a run that diverged never ended safe, whatever it measured up to
+    /// then.
+    pub fn ended_safe(&self) -> bool {
+        self.incomplete.is_none() && self.get("ended_safe").is_some_and(|v| v > 0.5)
     }
 }
 
@@ -126,6 +135,7 @@ pub fn run(scenario: &Scenario, on: bool, onsets: &[f64], jobs: usize) -> Result
                     target: target.clone().unwrap_or_else(|| "control loop".into()),
                     onset_s: *onset,
                     metrics: out.metrics,
+                    incomplete: out.incomplete,
                 })
             })
             .collect()
@@ -138,12 +148,17 @@ fn cell(v: Option<f64>) -> String {
 }
 
 /// The matrix as CSV: kind, target, onset_s, detected_s, detected_by, safe_state_s,
-/// excursion_deg, peak_interaction_force_n, peak_joint_torque_nm, ended_safe.
+/// excursion_deg, peak_interaction_force_n, peak_joint_torque_nm, ended_safe, incomplete (why
+/// the run stopped before its end, quoted; empty when it reached it).
 pub fn csv(rows: &[Row]) -> String {
-    let mut s = String::from("kind,target,onset_s,detected_s,detected_by,safe_state_s,excursion_deg,peak_interaction_force_n,peak_joint_torque_nm,ended_safe\n");
+    let mut s = String::from("kind,target,onset_s,detected_s,detected_by,safe_state_s,excursion_deg,peak_interaction_force_n,peak_joint_torque_nm,ended_safe,incomplete\n");
     for r in rows {
+        let why = r
+            .incomplete
+            .as_deref()
+            .map_or(String::new(), |w| format!("\"{}\"", w.replace('"', "\"\"")));
         s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{why}\n",
             r.kind.name(),
             r.target,
             r.onset_s,
@@ -153,7 +168,7 @@ pub fn csv(rows: &[Row]) -> String {
             cell(r.get("excursion_deg")),
             cell(r.get("peak_interaction_force_n")),
             cell(r.get("peak_joint_torque_nm")),
-            r.get("ended_safe").is_some_and(|v| v > 0.5),
+            r.ended_safe(),
         ));
     }
     s
@@ -180,17 +195,14 @@ pub fn markdown(scenario: &str, on: bool, rows: &[Row]) -> String {
             cell(r.get("excursion_deg")),
             cell(r.get("peak_interaction_force_n")),
             cell(r.get("peak_joint_torque_nm")),
-            if r.get("ended_safe").is_some_and(|v| v > 0.5) {
-                "yes"
-            } else {
-                "**no**"
+            match (r.ended_safe(), &r.incomplete) {
+                (true, _) => "yes".to_string(),
+                (false, None) => "**no**".to_string(),
+                (false, Some(why)) => format!("**no** (the run stopped: {why})"),
             },
         ));
     }
-    let safe = rows
-        .iter()
-        .filter(|r| r.get("ended_safe").is_some_and(|v| v > 0.5))
-        .count();
+    let safe = rows.iter().filter(|r| r.ended_safe()).count();
     let detected = rows
         .iter()
         .filter(|r| r.get("detected_s").is_some())
@@ -261,4 +273,31 @@ pub fn kinds(profile: &crate::safety::Profile) -> Vec<FaultKind> {
         .copied()
         .filter(|k| profile.supports(*k) || k.class() == Class::Timing)
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_diverged_run_never_ends_safe_and_its_reason_is_in_the_csv() {
+        let mut metrics = Metrics::default();
+        metrics.number("safety.ended_safe", 1.0);
+        let mut row = Row {
+            kind: FaultKind::EncoderStuck,
+            target: "pulley1".into(),
+            onset_s: 1.0,
+            metrics,
+            incomplete: None,
+        };
+        assert!(row.ended_safe());
+        row.incomplete = Some("diverged at t = 2 s: joint 'a, b' speed".into());
+        assert!(!row.ended_safe());
+        let text = csv(&[row]);
+        let line = text.lines().nth(1).unwrap_or_default();
+        assert!(
+            line.ends_with(",false,\"diverged at t = 2 s: joint 'a, b' speed\""),
+            "{line}"
+        );
+    }
 }

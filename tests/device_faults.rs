@@ -187,16 +187,13 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
 /// What the supervisor cannot prevent, named in the README: the matrix's exceptions (the
 /// cable leg's patient's own jerk or spasm, which the brakes hold only as far as the cables
 /// pull, the knee pressed onto its hyperextension stop; ROMRES's limb falling when a cable snaps or goes
-/// slack, which no brake of the other cable can hold, and the tension a stuck pulley encoder
-/// winds up, 1-3 N past the limit by the time the brake holds the pulley).
+/// slack, which no brake of the other cable can hold, and the slack cable's shock as it takes
+/// the moved limb up again).
 fn unseen(robot: &str, kind: FaultKind) -> bool {
     matches!(
         (robot, kind),
         ("cable_leg", FaultKind::Jerk | FaultKind::Spasm)
-            | (
-                "romres",
-                FaultKind::CableSnap | FaultKind::CableSlack | FaultKind::EncoderStuck
-            )
+            | ("romres", FaultKind::CableSnap | FaultKind::CableSlack)
     )
 }
 
@@ -225,7 +222,7 @@ fn check_matrix(
                 safe - d
             );
         }
-        let harmed = r.get("excursion_deg").unwrap() > limit || r.get("ended_safe") != Some(1.0);
+        let harmed = r.get("excursion_deg").unwrap() > limit || !r.ended_safe();
         if harmed {
             assert!(
                 unseen(&robot, r.kind),
@@ -241,14 +238,8 @@ fn check_matrix(
         .iter()
         .map(|r| r.get("excursion_deg").unwrap())
         .fold(0.0, f64::max);
-    let unsafe_off = off
-        .iter()
-        .filter(|r| r.get("ended_safe") != Some(1.0))
-        .count();
-    let unsafe_on = on
-        .iter()
-        .filter(|r| r.get("ended_safe") != Some(1.0))
-        .count();
+    let unsafe_off = off.iter().filter(|r| !r.ended_safe()).count();
+    let unsafe_on = on.iter().filter(|r| !r.ended_safe()).count();
     assert!(
         !more_unsafe_off || unsafe_off > unsafe_on,
         "{robot}: off {unsafe_off} unsafe cases (worst excursion {worst} deg), on {unsafe_on}"
@@ -329,16 +320,12 @@ fn healthy_cable_leg_runs_never_trip_the_cable_length_check() {
 #[test]
 fn the_sixbars_supervisor_keeps_the_leg_safe_and_without_it_the_matrix_shows_harm() {
     let (on, off) = check_matrix(SIXBAR, &["scenario.duration_s=8.0"], &[5.5], true);
-    let safe = |rows: &[matrix::Row]| {
-        rows.iter()
-            .filter(|r| r.get("ended_safe") == Some(1.0))
-            .count()
-    };
+    let safe = |rows: &[matrix::Row]| rows.iter().filter(|r| r.ended_safe()).count();
     // On, every case ends safe (the sign flip caught by the plausibility check, the stuck
     // encoder by the stale check); off, those two drive the braces past 400 N.
     assert_eq!((safe(&on), on.len()), (15, 15));
     assert_eq!(safe(&off), 13);
-    for r in off.iter().filter(|r| r.get("ended_safe") != Some(1.0)) {
+    for r in off.iter().filter(|r| !r.ended_safe()) {
         assert!(
             matches!(r.kind, FaultKind::SignFlip | FaultKind::EncoderStuck)
                 && r.get("peak_interaction_force_n").unwrap() > 1000.0,
@@ -554,8 +541,9 @@ fn a_romres_pulley_motors_torque_loss_unwinds_its_pulley_and_the_brakes_hold_the
 #[test]
 fn romres_supervisor_keeps_the_limb_safe_and_without_it_the_matrix_shows_harm() {
     // At the passive exercise's pace (0.8 deg/s) ROMRES's own controller keeps the limb in
-    // its range through every fault it can (the same three cases end unsafe on and off); the
-    // harm the supervisor prevents is the tension a stuck pulley encoder winds up.
+    // its range through every fault it can (a cable snapped or slack ends unsafe on and off);
+    // the harm the supervisor prevents is the tension a stuck pulley encoder winds up: the
+    // force check looks 5 ms ahead along the rise, so the brakes hold it under the limit.
     let (on, off) = check_matrix(ROMRES_LOSS, &["scenario.duration_s=24.0"], &[20.5], false);
     let force = |rows: &[matrix::Row]| {
         let r = rows
@@ -565,7 +553,7 @@ fn romres_supervisor_keeps_the_limb_safe_and_without_it_the_matrix_shows_harm() 
         r.get("peak_interaction_force_n").unwrap()
     };
     let (f_on, f_off) = (force(&on), force(&off));
-    assert!(f_on < 155.0, "stuck encoder, supervisor on: {f_on} N");
+    assert!(f_on < 150.0, "stuck encoder, supervisor on: {f_on} N");
     assert!(
         f_off > f_on + 50.0,
         "stuck encoder: {f_off} N off, {f_on} N on"

@@ -58,6 +58,8 @@ pub struct Profile {
     pub max_speed_radps: f64,
     /// Default interaction-force limit, N.
     pub max_force_n: f64,
+    /// Default look-ahead of the force check, s (0: the reading alone).
+    pub force_lead_s: f64,
     /// Default actuator torque limit, N·m (or N).
     pub max_torque_nm: f64,
     /// Default following-error limit, rad.

@@ -175,6 +175,7 @@ pub fn check_supervisor(
         end_stop_margin_deg: None,
         max_speed_degps: None,
         max_force_n: None,
+        force_lead_s: None,
         max_torque_nm: None,
         following_error_deg: None,
         stale_s: None,
@@ -228,6 +229,13 @@ pub fn check_supervisor(
     positive("max_speed_degps", speed)?;
     let force = s.max_force_n.unwrap_or(p.max_force_n);
     positive("max_force_n", force)?;
+    let lead = s.force_lead_s.unwrap_or(p.force_lead_s);
+    scenario.check_range(
+        "supervisor.force_lead_s",
+        lead,
+        0.0..1.0,
+        "a look-ahead in seconds",
+    )?;
     let torque = s.max_torque_nm.unwrap_or(p.max_torque_nm);
     positive("max_torque_nm", torque)?;
     let following = s
@@ -263,6 +271,7 @@ pub fn check_supervisor(
         end_stop_rad: end_stop.to_radians(),
         max_speed_radps: speed,
         max_force_n: force,
+        force_lead_s: lead,
         max_torque_nm: torque,
         following_rad: following,
         stale_s: stale,

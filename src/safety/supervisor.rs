@@ -7,7 +7,9 @@
 //! - `supervisor.range_deg`: software end stops, an encoder beyond the range by more than
 //!   `end_stop_margin_deg`;
 //! - `supervisor.max_speed_degps`: a joint's measured rate;
-//! - `supervisor.max_force_n`: a load cell's reading (the interaction force);
+//! - `supervisor.max_force_n`: a load cell's reading (the interaction force), looking
+//!   `force_lead_s` ahead along its rise since the last instant (the time the response takes
+//!   to hold, so that the force it holds is under the limit, not the force it tripped at);
 //! - `supervisor.max_torque_nm`: the commanded actuator torque (or tension) at a joint;
 //! - `supervisor.following_error_deg`: an encoder against the reference (what the drive asks
 //!   of the joint: a stuck or drifting encoder, a lost actuator, a snapped cable all show here);
@@ -44,6 +46,8 @@ pub struct Limits {
     pub max_speed_radps: f64,
     /// Interaction-force limit, N.
     pub max_force_n: f64,
+    /// The force check's look-ahead, s: a reading plus its rise over this long.
+    pub force_lead_s: f64,
     /// Actuator torque limit at the joints, N·m (or N for a tension).
     pub max_torque_nm: f64,
     /// Following-error limit, rad.
@@ -156,6 +160,8 @@ pub struct Supervisor {
     channels: Vec<Channel>,
     motion: Motion,
     held: u32,
+    /// The load cells' magnitudes at the last instant, (time, N).
+    forces: Option<(f64, Vec<f64>)>,
 }
 
 impl Supervisor {
@@ -168,6 +174,7 @@ impl Supervisor {
             channels: Vec::new(),
             motion: Motion::default(),
             held: 0,
+            forces: None,
         }
     }
 
@@ -236,10 +243,20 @@ impl Supervisor {
             );
             return self.trip_on(o.t_s, "supervisor.max_speed_degps", why);
         }
-        if let Some(&f) = o.forces_n.iter().find(|f| f.abs() > l.max_force_n) {
-            let why = format!("a load cell read {f:.1} N (limit {:.1} N)", l.max_force_n);
+        if let Some((f, ahead)) = self.force_ahead(o) {
+            let l = &self.limits;
+            let why = if ahead > f.abs() {
+                format!(
+                    "a load cell read {f:.1} N, rising to {ahead:.1} N within {:.0} ms (limit {:.1} N)",
+                    l.force_lead_s * 1e3,
+                    l.max_force_n
+                )
+            } else {
+                format!("a load cell read {f:.1} N (limit {:.1} N)", l.max_force_n)
+            };
             return self.trip_on(o.t_s, "supervisor.max_force_n", why);
         }
+        let l = &self.limits;
         if let Some(&u) = o.torques_nm.iter().find(|u| u.abs() > l.max_torque_nm) {
             let why = format!(
                 "an actuator was asked {u:.2} (limit {:.2})",
@@ -271,6 +288,25 @@ impl Supervisor {
             return self.trip_on(o.t_s, "supervisor.plausibility_torque_nm", why);
         }
         self.stale(o)
+    }
+
+    /// The first load cell whose reading, looked `force_lead_s` ahead along its rise since the
+    /// last instant, passes the limit: (its reading, the force ahead). Keeps the readings.
+    fn force_ahead(&mut self, o: &Observation) -> Option<(f64, f64)> {
+        let l = &self.limits;
+        let last = self
+            .forces
+            .replace((o.t_s, o.forces_n.iter().map(|f| f.abs()).collect()));
+        o.forces_n.iter().enumerate().find_map(|(i, &f)| {
+            let rise = match &last {
+                Some((t, before)) if o.t_s > *t => {
+                    before.get(i).map_or(0.0, |b| (f.abs() - b) / (o.t_s - t))
+                }
+                _ => 0.0,
+            };
+            let ahead = f.abs() + l.force_lead_s * rise.max(0.0);
+            (ahead > l.max_force_n).then_some((f, ahead))
+        })
     }
 
     /// The plausibility check: the actuator (its index), the torque in force and the
@@ -426,6 +462,7 @@ mod tests {
             end_stop_rad: 0.0,
             max_speed_radps: 100.0,
             max_force_n: 400.0,
+            force_lead_s: 0.0,
             max_torque_nm: 120.0,
             following_rad: 1.0,
             stale_s: 1.0,
@@ -479,6 +516,43 @@ mod tests {
         // (the rate first drops at instant 11: at 11 its 4-period difference is a quarter of
         // it, 5 rad/s²; at 12 10 rad/s²), then 4 instants in a row.
         assert_eq!(hit, Some((15, "supervisor.plausibility_torque_nm")));
+    }
+
+    /// The first instant (of 50) a load cell going at `rate` N/s from `from` N trips the force
+    /// check.
+    fn force_trip(lead_s: f64, from: f64, rate: f64) -> Option<(usize, f64)> {
+        let mut l = limits();
+        l.force_lead_s = lead_s;
+        let mut s = Supervisor::new(l);
+        (0..50).find_map(|k| {
+            let f = [from + rate * T * k as f64];
+            let o = Observation {
+                t_s: k as f64 * T,
+                angles_rad: &[],
+                rates_radps: &[],
+                encoders_rad: &[],
+                reference_rad: None,
+                forces_n: &f,
+                torques_nm: &[],
+                others: &[],
+            };
+            s.check(&o).map(|_| (k, f[0]))
+        })
+    }
+
+    #[test]
+    fn the_force_check_looks_its_lead_ahead_along_a_rise_and_not_along_a_fall() {
+        // 2000 N/s from 300 N against 400 N: the bare reading trips at the first instant past
+        // 400 N (k = 26: 404 N); 10 ms ahead, when the reading plus 20 N passes it (k = 21: 384 N).
+        assert_eq!(force_trip(0.0, 300.0, 2000.0), Some((26, 404.0)));
+        let (k, f) = force_trip(0.010, 300.0, 2000.0).unwrap();
+        assert_eq!(k, 21);
+        assert!(
+            (f + 2000.0 * 0.010 - 400.0).abs() <= 2000.0 * T + 1e-9,
+            "{f} N"
+        );
+        // A falling force never looks ahead: from 399 N falling, whatever the lead.
+        assert_eq!(force_trip(0.5, 399.0, -2000.0), None);
     }
 
     #[test]

@@ -60,6 +60,10 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
         // with room for the reversals' transients; at least 2 rad/s.
         max_speed_radps: (200.0 * fastest).max(2.0),
         max_force_n: 150.0,
+        // A stuck pulley encoder winds its cable up at about 2 N/ms; the brakes hold the
+        // pulley within a few ms of the trip, so the force is looked 5 ms ahead (tripping at
+        // about 135 N) and the tension they hold stays under 150 N.
+        force_lead_s: 0.005,
         max_torque_nm: file.controller.max_torque_nm * 1.01,
         following_rad: 30f64.to_radians(),
         // The pulleys stick in their Coulomb friction at the start and through a reversal
