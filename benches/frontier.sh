@@ -21,7 +21,7 @@ point() { # robot scenario substeps sweeps
   echo "$1 $3 x $4: $n instructions per step" >&2
 }
 for n in 2 3 4 5 6; do point cable_leg scenarios/cable_leg_passive.toml "$n" 1; done
-for ns in "6 1" "5 1" "4 1" "3 1" "4 2" "3 2" "3 3" "2 4" "2 6" "2 8"; do
+for ns in "6 1" "5 1" "4 1" "3 1" "4 2" "3 2" "3 3" "2 4" "2 6" "2 8" "2 10"; do
   set -- $ns; point sixbar scenarios/sixbar_passive.toml "$1" "$2"
 done
 for ns in "7 1" "6 1" "4 1" "3 4" "2 6" "2 8" "2 10" "2 12"; do

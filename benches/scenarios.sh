@@ -5,7 +5,8 @@
 # (default 5; the whole process, measured with bash's EPOCHREALTIME), the real-time factor
 # (scenario.duration_s over the median), the .rrd's size and the peak resident memory
 # (/usr/bin/time -v's "Maximum resident set size", the largest of the runs). Prints a markdown
-# table. Usage: benches/scenarios.sh   (RUNS=9 benches/scenarios.sh for more runs)
+# table. Usage: benches/scenarios.sh [SCENARIO.toml ...]   (default: every bundled scenario;
+# RUNS=9 benches/scenarios.sh for more runs)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
@@ -16,7 +17,8 @@ trap 'rm -rf "$out"' EXIT
 
 echo "| scenario | command | simulated | wall, least / median of $runs | real-time factor | .rrd | peak memory |"
 echo "|---|---|---|---|---|---|---|"
-for file in scenarios/*.toml; do
+if [ "$#" = 0 ]; then set -- scenarios/*.toml; fi
+for file in "$@"; do
   name="$(basename "$file" .toml)"
   # A file without a [scenario] (the six-bar's training grid) is not a run.
   grep -q '^\[scenario\]' "$file" || continue

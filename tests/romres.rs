@@ -234,19 +234,30 @@ fn a_push_not_signed_by_the_motion_is_judged_by_the_motion_it_meets() {
 
 #[test]
 fn the_disturbance_observer_halves_the_tracking_error_and_lets_a_push_through_friction() {
-    let on = &run("romres_passive", &[]).metrics;
-    let off = &run("romres_passive", &["controller.disturbance_observer=false"]).metrics;
+    // The first 40 s (the calibration and the first sweep up) show it: 0.006 against 0.25 rad.
+    let on = &run("romres_passive", &["scenario.duration_s=40"]).metrics;
+    let off = &run(
+        "romres_passive",
+        &[
+            "scenario.duration_s=40",
+            "controller.disturbance_observer=false",
+        ],
+    )
+    .metrics;
     let (e_on, e_off) = (
         get(on, "pulley1_tracking_rms_rad"),
         get(off, "pulley1_tracking_rms_rad"),
     );
     assert!(e_on <= 0.5 * e_off, "on {e_on}, off {e_off}");
     // Figs. 23-24: without the observer the 2.5 N push does not turn the pulleys past their
-    // friction; with it, it does.
+    // friction; with it, it does (the run without it ends 11 s after the push, at 175-179 s).
     let on = &run("romres_assisted", &[]).metrics;
     let off = &run(
         "romres_assisted",
-        &["controller.disturbance_observer=false"],
+        &[
+            "scenario.duration_s=190",
+            "controller.disturbance_observer=false",
+        ],
     )
     .metrics;
     let (lead_on, lead_off) = (

@@ -530,6 +530,31 @@ fn robot_and_leg_swinging_unpowered_keep_their_energy() {
     // The linkage and the strapped-in leg, no motor, no damping anywhere (braces undamped, no
     // resistive torques), let go from rest at 70 % of the cycle: kinetic + gravitational +
     // the braces' elastic energy is conserved, up to the loops' solver and the step (1 ms).
+    // It swings (4.65 J of motion at its fastest); at 6 substeps the books balance to 0.010 J
+    // (0.2 %; 0.003 J at 20, 0.022 J at 4), at the scenarios' 2 substeps of 10 loop sweeps to
+    // 0.023 J (0.5 %): rapier's substeps are first order in dt/N.
+    for (physics, bound) in [
+        (
+            ["physics.solver_iterations=6", "physics.pgs_iterations=1"],
+            0.005,
+        ),
+        (
+            ["physics.solver_iterations=2", "physics.pgs_iterations=10"],
+            0.0075,
+        ),
+    ] {
+        let (drift, peak_ke) = unpowered_swing(&physics);
+        assert!(peak_ke > 0.5, "{physics:?}: {peak_ke} J");
+        assert!(
+            drift < bound * peak_ke,
+            "{physics:?}: drift {drift} J of {peak_ke} J"
+        );
+    }
+}
+
+/// The energy's spread (J) over 1.5 s of the unpowered, undamped swing, and the peak kinetic
+/// energy (J), at the `physics` settings.
+fn unpowered_swing(physics: &[&str]) -> (f64, f64) {
     let sets: Vec<String> = [
         "controller.mode=\"constant_torque\"",
         "controller.torque_nm=0",
@@ -540,6 +565,7 @@ fn robot_and_leg_swinging_unpowered_keep_their_energy() {
         "controller.period_s=0.001",
     ]
     .iter()
+    .chain(physics)
     .map(|s| s.to_string())
     .collect();
     let sc = Scenario::load(&common::repo("scenarios/sixbar_passive.toml"), &sets).unwrap();
@@ -565,12 +591,5 @@ fn robot_and_leg_swinging_unpowered_keep_their_energy() {
         (lo, hi) = (lo.min(e), hi.max(e));
         peak_ke = peak_ke.max(w.kinetic_energy());
     }
-    // It swings (4.65 J of motion at its fastest), and at the scenarios' 6 solver iterations
-    // the books balance to 0.010 J (0.2 %; 0.003 J at 20 iterations, 0.022 J at 4).
-    assert!(peak_ke > 0.5, "{peak_ke} J");
-    assert!(
-        (hi - lo) < 0.005 * peak_ke,
-        "drift {} J of {peak_ke} J",
-        hi - lo
-    );
+    (hi - lo, peak_ke)
 }

@@ -44,6 +44,17 @@ const GRID: [&str; 4] = [
     "controller.cd=8,12",
 ];
 
+/// The same cells, each run cut to its first 4 s: for the tests of what sharding does with its
+/// files (the byte-for-byte merge above runs the whole 20 s, as its PNGs need a 2-key grid).
+const QUICK: [&str; 6] = [
+    GRID[0],
+    GRID[1],
+    GRID[2],
+    GRID[3],
+    "--grid",
+    "scenario.duration_s=4",
+];
+
 fn scenario() -> String {
     common::repo("scenarios/cable_leg_passive.toml")
         .display()
@@ -62,7 +73,7 @@ fn shard(out: &Path, spec: &str, extra: &[&str]) -> Output {
         "--jobs",
         "1",
     ];
-    args.extend(GRID);
+    args.extend(QUICK);
     args.extend(extra);
     rehabsim(&args)
 }
@@ -208,7 +219,7 @@ fn a_missing_or_doubled_shard_and_shards_of_other_sweeps_are_errors() {
             "--jobs",
             "1",
         ];
-        args.extend(GRID);
+        args.extend(QUICK);
         rehabsim(&args)
     };
     ok(&run("0/2"));
@@ -258,7 +269,7 @@ fn impossible_shard_numbers_are_errors() {
     // `env` without a scheduler's variables.
     let sc = scenario();
     let mut args = vec!["sweep", &sc, "--out", s(dir.path()), "--shard", "env"];
-    args.extend(GRID);
+    args.extend(QUICK);
     let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
         .args(&args)
         .env_remove("SLURM_ARRAY_TASK_ID")
@@ -280,7 +291,7 @@ fn shard_env_with_shard_count_runs_the_job_completion_index_shard() {
         let sc = scenario();
         let mut args = vec!["sweep", &sc, "--out", s(&out), "--jobs", "1"];
         args.extend(["--shard", "env", "--shard-count", "3"]);
-        args.extend(GRID);
+        args.extend(QUICK);
         let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
             .args(&args)
             .env_remove("SLURM_ARRAY_TASK_ID")
@@ -312,7 +323,7 @@ fn shard_env_with_shard_count_runs_the_job_completion_index_shard() {
     let sc = scenario();
     let mut args = vec!["sweep", &sc, "--out", s(&out), "--shard", "env"];
     args.extend(["--shard-count", "3"]);
-    args.extend(GRID);
+    args.extend(QUICK);
     let o = Command::new(env!("CARGO_BIN_EXE_rehabsim"))
         .args(&args)
         .env_remove("SLURM_ARRAY_TASK_ID")
@@ -343,7 +354,7 @@ fn the_slurm_script_runs_each_array_task_through_a_stand_in_scheduler() {
             .arg(&script)
             .arg(scenario())
             .arg(&out)
-            .args(GRID)
+            .args(QUICK)
             .env("REHABSIM", env!("CARGO_BIN_EXE_rehabsim"))
             .env("SLURM_ARRAY_TASK_ID", id.to_string())
             .env("SLURM_ARRAY_TASK_MIN", "1")
