@@ -118,6 +118,23 @@ pub struct Common<'a> {
     pub fmi: Option<fmi::Loop<'a>>,
 }
 
+impl<'a> Common<'a> {
+    /// A robot's common part from its `[record] enabled` and `[reference]`, with the loop of
+    /// `model` on `schedule` offered as an FMU.
+    pub fn with_fmu(
+        record_by_default: bool,
+        reference: &'a std::collections::BTreeMap<String, f64>,
+        model: &'a PlanarModel,
+        schedule: &'a crate::cosim::Schedule,
+    ) -> Self {
+        Common {
+            record_by_default,
+            reference,
+            fmi: Some(fmi::Loop::new(model, schedule)),
+        }
+    }
+}
+
 /// A robot described by its functions: the registry's entries (a robot needing more can
 /// implement [`Robot`] itself, as `tests/toy_robot.rs` does).
 pub struct Entry {

@@ -294,11 +294,9 @@ impl Supervisor {
     /// last instant, passes the limit: (its reading, the force ahead). Keeps the readings.
     fn force_ahead(&mut self, o: &Observation) -> Option<(f64, f64)> {
         let l = &self.limits;
-        let last = self
-            .forces
-            .replace((o.t_s, o.forces_n.iter().map(|f| f.abs()).collect()));
-        o.forces_n.iter().enumerate().find_map(|(i, &f)| {
-            let rise = match &last {
+        let last = &self.forces;
+        let hit = o.forces_n.iter().enumerate().find_map(|(i, &f)| {
+            let rise = match last {
                 Some((t, before)) if o.t_s > *t => {
                     before.get(i).map_or(0.0, |b| (f.abs() - b) / (o.t_s - t))
                 }
@@ -306,7 +304,13 @@ impl Supervisor {
             };
             let ahead = f.abs() + l.force_lead_s * rise.max(0.0);
             (ahead > l.max_force_n).then_some((f, ahead))
-        })
+        });
+        // The readings kept in place (the check runs every control period).
+        let (t, kept) = self.forces.get_or_insert_with(|| (o.t_s, Vec::new()));
+        *t = o.t_s;
+        kept.clear();
+        kept.extend(o.forces_n.iter().map(|f| f.abs()));
+        hit
     }
 
     /// The plausibility check: the actuator (its index), the torque in force and the

@@ -63,11 +63,8 @@ pub static ROBOT: crate::robots::Entry = crate::robots::Entry {
 
 impl Prepared for Setup {
     fn common(&self) -> crate::robots::Common<'_> {
-        crate::robots::Common {
-            record_by_default: self.file.record.enabled,
-            reference: &self.file.reference,
-            fmi: Some(crate::robots::fmi::Loop::new(&self.model, &self.schedule)),
-        }
+        let f = &self.file;
+        crate::robots::Common::with_fmu(f.record.enabled, &f.reference, &self.model, &self.schedule)
     }
 
     fn own_metric_names(&self) -> Vec<String> {
