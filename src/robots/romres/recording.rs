@@ -41,6 +41,9 @@ pub(super) struct Sample<'a> {
     pub resistance_nm: Option<[f64; 2]>,
     /// The patient layer's torques at the joint (a `[patient]`).
     pub body: Option<JointTorques>,
+    /// The torques the pulley motors applied over the last physics step, N·m: the command
+    /// as the faults and the supervisor's brakes left it.
+    pub applied_nm: [f64; 2],
 }
 
 /// The series and tracks, declared.
@@ -60,6 +63,8 @@ pub(super) struct Recorder {
     resistance: Option<[SeriesId; 2]>,
     /// With a `[patient]`: its reflex, tissue and whole torque at the joint (N·m).
     body: Option<[SeriesId; 3]>,
+    /// With faults or a supervisor: the motors' torques as applied (N·m), beside the command.
+    applied: Option<[SeriesId; 2]>,
     limb_track: TrackId,
     joints: TrackId,
     pulleys: TrackId,
@@ -127,33 +132,7 @@ impl Recorder {
             t.add_plot_series("strain_pct", "pct", "cable1", "strain", b),
             t.add_plot_series("strain_pct", "pct", "cable2", "strain", o),
         ];
-        let step = setup.file.step.as_ref().map(|_| {
-            [
-                t.add_plot_series("step_rad", "rad", "pulley1", "from start", b),
-                t.add_plot_series(
-                    "step_rad",
-                    "rad",
-                    "reference",
-                    "from start",
-                    style::light(0),
-                ),
-                t.add_plot_series("step_rad", "rad", "target", "- tolerance", style::GREY),
-                t.add_plot_series("step_rad", "rad", "target", "+ tolerance", style::GREY),
-            ]
-        });
-        let resistance = (setup.file.exercise.active == Active::Resisted).then(|| {
-            [
-                t.add_plot_series("resistance_nm", "nm", "resistance", "commanded", b),
-                t.add_plot_series("resistance_nm", "nm", "resistance", "delivered", r),
-            ]
-        });
-        let body = setup.patient.as_ref().map(|_| {
-            [
-                t.add_plot_series("patient_nm", "nm", "reflex", "", r),
-                t.add_plot_series("patient_nm", "nm", "tissue", "", g),
-                t.add_plot_series("patient_nm", "nm", "body", "total", b),
-            ]
-        });
+        let (step, resistance, body, applied) = optional_series(&mut t, setup);
         let outline = setup.limb.as_ref().map(|l| l.limb.outline());
         let up = match &setup.limb {
             Some(l) if l.posture.gravity_up => -1.0,
@@ -209,6 +188,7 @@ impl Recorder {
                 step,
                 resistance,
                 body,
+                applied,
                 limb_track,
                 joints,
                 pulleys,
@@ -275,6 +255,10 @@ impl Recorder {
             t.push(ids[0], f64::NAN);
             t.push(ids[1], f64::NAN);
         }
+        if let Some(ids) = &self.applied {
+            t.push(ids[0], s.applied_nm[0]);
+            t.push(ids[1], s.applied_nm[1]);
+        }
         if let (Some(ids), Some(b)) = (&self.body, &s.body) {
             t.push(ids[0], b.reflex_nm);
             t.push(ids[1], b.passive_nm);
@@ -303,6 +287,55 @@ impl Recorder {
             t.push_style(self.cables, color, radius);
         }
     }
+}
+
+/// The series only some runs have: a step test's, an active-resisted exercise's, a patient
+/// layer's, and (with faults or a supervisor) the motors' torques as applied.
+#[allow(clippy::type_complexity)]
+fn optional_series(
+    t: &mut Trace,
+    setup: &Setup,
+) -> (
+    Option<[SeriesId; 4]>,
+    Option<[SeriesId; 2]>,
+    Option<[SeriesId; 3]>,
+    Option<[SeriesId; 2]>,
+) {
+    let (b, g, r) = (style::BLUE, style::GREEN, style::RED);
+    let step = setup.file.step.as_ref().map(|_| {
+        [
+            t.add_plot_series("step_rad", "rad", "pulley1", "from start", b),
+            t.add_plot_series(
+                "step_rad",
+                "rad",
+                "reference",
+                "from start",
+                style::light(0),
+            ),
+            t.add_plot_series("step_rad", "rad", "target", "- tolerance", style::GREY),
+            t.add_plot_series("step_rad", "rad", "target", "+ tolerance", style::GREY),
+        ]
+    });
+    let resistance = (setup.file.exercise.active == Active::Resisted).then(|| {
+        [
+            t.add_plot_series("resistance_nm", "nm", "resistance", "commanded", b),
+            t.add_plot_series("resistance_nm", "nm", "resistance", "delivered", r),
+        ]
+    });
+    let body = setup.patient.as_ref().map(|_| {
+        [
+            t.add_plot_series("patient_nm", "nm", "reflex", "", r),
+            t.add_plot_series("patient_nm", "nm", "tissue", "", g),
+            t.add_plot_series("patient_nm", "nm", "body", "total", b),
+        ]
+    });
+    let applied = setup.safety.as_ref().map(|_| {
+        [
+            t.add_plot_series("torque_nm", "nm", "motor1", "applied", r),
+            t.add_plot_series("torque_nm", "nm", "motor2", "applied", g),
+        ]
+    });
+    (step, resistance, body, applied)
 }
 
 /// What never moves: the bed (or seat) under the limb, a `[limb]`'s fixed segment, and the

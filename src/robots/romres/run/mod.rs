@@ -329,6 +329,7 @@ impl Plant for RomresPlant<'_> {
                         strain: [self.tensions[0].strain(), self.tensions[1].strain()],
                         resistance_nm: self.acc.resistance_now(),
                         body: self.body.as_ref().map(|b| b.out[0]),
+                        applied_nm: self.loads.motor_nm,
                     },
                 );
             }
