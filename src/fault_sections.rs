@@ -289,6 +289,12 @@ pub struct SupervisorSection {
     /// pulley winding up a cable; 0, the reading alone, on the cable leg and the six-bar).
     #[serde(default)]
     pub force_lead_s: Option<f64>,
+    /// The least tension a load cell may read, N: under it a cable has gone slack or snapped,
+    /// or its motor is paying it out (default the robot's: ROMRES's 1 N, its cables carrying
+    /// their pre-tension through every exercise; none on the cable leg and the six-bar, whose
+    /// interaction forces rightly pass zero).
+    #[serde(default)]
+    pub min_force_n: Option<f64>,
     /// Actuator torque (or tension) limit at the joints, N·m (default the robot's).
     #[serde(default)]
     pub max_torque_nm: Option<f64>,

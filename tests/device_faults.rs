@@ -559,3 +559,42 @@ fn romres_supervisor_keeps_the_limb_safe_and_without_it_the_matrix_shows_harm() 
         "stuck encoder: {f_off} N off, {f_on} N on"
     );
 }
+
+/// A stuck pulley encoder while the limb extends: the controller, seeing pulley 1 stand still
+/// behind its reference, pays cable 1 out; both cables go slack and the pulley spins up. The
+/// load cells' slack check (`supervisor.min_force_n`, ROMRES's 1 N) brakes it within 0.1 s
+/// of the onset, the limb in its range; the supervisor off, the pulley passes the engine's
+/// speed bound (the run diverges).
+#[test]
+fn a_stuck_romres_pulley_encoder_in_extension_is_braked_when_its_cable_goes_slack() {
+    let base = scenario(
+        "scenarios/romres_passive.toml",
+        &["scenario.duration_s=91.3"],
+    );
+    let onset = 90.75;
+    let on = with_fault(&base, true, FaultKind::EncoderStuck, Some("pulley1"), onset);
+    let o = rehabsim::robots::simulate(&on, false).unwrap();
+    let m = |k: &str| o.metrics.get(k).unwrap();
+    assert_eq!(
+        o.metrics.get_text("safety.detected_by"),
+        Some("supervisor.min_force_n")
+    );
+    let detected = m("safety.detected_s");
+    assert!(
+        (onset + 0.02..onset + 0.1).contains(&detected),
+        "detected at {detected} s"
+    );
+    assert_eq!(m("safety.ended_safe"), 1.0);
+    assert_eq!(m("safety.excursion_deg"), 0.0);
+    let off = with_fault(
+        &base,
+        false,
+        FaultKind::EncoderStuck,
+        Some("pulley1"),
+        onset,
+    );
+    let o = rehabsim::robots::simulate(&off, false).unwrap();
+    let why = o.incomplete.as_deref().unwrap_or("");
+    assert!(why.contains("diverged") && why.contains("pulley1"), "{why}");
+    assert_eq!(o.metrics.get("safety.ended_safe"), Some(0.0));
+}

@@ -50,14 +50,25 @@ impl RunOutput {
     /// The output of a run on the shared loop: `outcome` of [`crate::cosim::run`] on the scenario
     /// `meta` of robot `robot`, which took `physics_steps` steps and measured `metrics`;
     /// `reference` is the scenario's `[reference]`. No per-cycle quantities (add them after).
+    /// A run that stopped before its end (diverged, interrupted) did not end safe: its
+    /// `safety.ended_safe` reads 0 whatever the harm measured until then.
     pub fn from_outcome(
         meta: &crate::scenario::Meta,
         robot: &str,
         outcome: crate::cosim::Outcome,
         physics_steps: u64,
-        metrics: Metrics,
+        mut metrics: Metrics,
         reference: &std::collections::BTreeMap<String, f64>,
     ) -> RunOutput {
+        if outcome.incomplete.is_some() {
+            for (_, v) in metrics
+                .0
+                .iter_mut()
+                .filter(|(k, _)| k == "safety.ended_safe")
+            {
+                *v = crate::metrics::MetricValue::Number(0.0);
+            }
+        }
         RunOutput {
             scenario: meta.name.clone(),
             robot: robot.into(),

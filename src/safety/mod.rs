@@ -60,6 +60,8 @@ pub struct Profile {
     pub max_force_n: f64,
     /// Default look-ahead of the force check, s (0: the reading alone).
     pub force_lead_s: f64,
+    /// Default least load-cell reading, N (`f64::NEG_INFINITY`: no such check).
+    pub min_force_n: f64,
     /// Default actuator torque limit, N·m (or N).
     pub max_torque_nm: f64,
     /// Default following-error limit, rad.

@@ -176,6 +176,7 @@ pub fn check_supervisor(
         max_speed_degps: None,
         max_force_n: None,
         force_lead_s: None,
+        min_force_n: None,
         max_torque_nm: None,
         following_error_deg: None,
         stale_s: None,
@@ -236,6 +237,11 @@ pub fn check_supervisor(
         0.0..1.0,
         "a look-ahead in seconds",
     )?;
+    let least = s.min_force_n.unwrap_or(p.min_force_n);
+    if let Some(v) = s.min_force_n {
+        let what = format!("a tension in N under supervisor.max_force_n = {force}");
+        scenario.check_range("supervisor.min_force_n", v, 0.0..force, &what)?;
+    }
     let torque = s.max_torque_nm.unwrap_or(p.max_torque_nm);
     positive("max_torque_nm", torque)?;
     let following = s
@@ -272,6 +278,7 @@ pub fn check_supervisor(
         max_speed_radps: speed,
         max_force_n: force,
         force_lead_s: lead,
+        min_force_n: least,
         max_torque_nm: torque,
         following_rad: following,
         stale_s: stale,

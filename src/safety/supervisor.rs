@@ -10,6 +10,8 @@
 //! - `supervisor.max_force_n`: a load cell's reading (the interaction force), looking
 //!   `force_lead_s` ahead along its rise since the last instant (the time the response takes
 //!   to hold, so that the force it holds is under the limit, not the force it tripped at);
+//! - `supervisor.min_force_n`: a load cell reading under it (a cable gone slack or snapped, or
+//!   paid out by its motor: a cable robot keeps its cables in tension);
 //! - `supervisor.max_torque_nm`: the commanded actuator torque (or tension) at a joint;
 //! - `supervisor.following_error_deg`: an encoder against the reference (what the drive asks
 //!   of the joint: a stuck or drifting encoder, a lost actuator, a snapped cable all show here);
@@ -48,6 +50,8 @@ pub struct Limits {
     pub max_force_n: f64,
     /// The force check's look-ahead, s: a reading plus its rise over this long.
     pub force_lead_s: f64,
+    /// The least load-cell reading, N (`f64::NEG_INFINITY`: no such check).
+    pub min_force_n: f64,
     /// Actuator torque limit at the joints, N·m (or N for a tension).
     pub max_torque_nm: f64,
     /// Following-error limit, rad.
@@ -257,6 +261,13 @@ impl Supervisor {
             return self.trip_on(o.t_s, "supervisor.max_force_n", why);
         }
         let l = &self.limits;
+        if let Some(&f) = o.forces_n.iter().find(|&&f| f < l.min_force_n) {
+            let why = format!(
+                "a load cell read {f:.1} N (a slack cable: least {:.1} N)",
+                l.min_force_n
+            );
+            return self.trip_on(o.t_s, "supervisor.min_force_n", why);
+        }
         if let Some(&u) = o.torques_nm.iter().find(|u| u.abs() > l.max_torque_nm) {
             let why = format!(
                 "an actuator was asked {u:.2} (limit {:.2})",
@@ -467,6 +478,7 @@ mod tests {
             max_speed_radps: 100.0,
             max_force_n: 400.0,
             force_lead_s: 0.0,
+            min_force_n: f64::NEG_INFINITY,
             max_torque_nm: 120.0,
             following_rad: 1.0,
             stale_s: 1.0,
@@ -527,9 +539,18 @@ mod tests {
     fn force_trip(lead_s: f64, from: f64, rate: f64) -> Option<(usize, f64)> {
         let mut l = limits();
         l.force_lead_s = lead_s;
-        let mut s = Supervisor::new(l);
+        cell_trip(l, |k| from + rate * T * k as f64).map(|(k, f, _)| (k, f))
+    }
+
+    /// The first instant (of 50) a load cell reading `force(k)` trips `limits`: the instant, the
+    /// reading, the check's key.
+    fn cell_trip(
+        limits: Limits,
+        force: impl Fn(usize) -> f64,
+    ) -> Option<(usize, f64, &'static str)> {
+        let mut s = Supervisor::new(limits);
         (0..50).find_map(|k| {
-            let f = [from + rate * T * k as f64];
+            let f = [force(k)];
             let o = Observation {
                 t_s: k as f64 * T,
                 angles_rad: &[],
@@ -540,7 +561,7 @@ mod tests {
                 torques_nm: &[],
                 others: &[],
             };
-            s.check(&o).map(|_| (k, f[0]))
+            s.check(&o).map(|t| (k, f[0], t.key))
         })
     }
 
@@ -557,6 +578,18 @@ mod tests {
         );
         // A falling force never looks ahead: from 399 N falling, whatever the lead.
         assert_eq!(force_trip(0.5, 399.0, -2000.0), None);
+    }
+
+    #[test]
+    fn a_load_cell_under_its_least_tension_trips_the_slack_check_and_without_one_never() {
+        let mut l = limits();
+        l.min_force_n = 1.0;
+        // A cable losing 1000 N/s from 40.5 N (2 N an instant): it trips at the first reading
+        // under 1 N (k = 20: 0.5 N; 2.5 N at k = 19).
+        let hit = cell_trip(l, |k| (40.5 - 1000.0 * T * k as f64).max(0.0));
+        assert_eq!(hit, Some((20, 0.5, "supervisor.min_force_n")));
+        // Without a least tension (the cable leg, the six-bar) a zero force is no trip.
+        assert_eq!(force_trip(0.0, 0.0, 0.0), None);
     }
 
     #[test]

@@ -52,6 +52,7 @@ pub fn plan(scenario: &Scenario, file: &CableLegFile, path: &Trajectory) -> Resu
         max_speed_radps: (2.0 * peak_speed).max(1.0),
         max_force_n: f_max,
         force_lead_s: 0.0,
+        min_force_n: f64::NEG_INFINITY,
         max_torque_nm: 60.0,
         following_rad: 5f64.to_radians(),
         stale_s: 0.05,

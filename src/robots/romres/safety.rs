@@ -64,6 +64,14 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
         // pulley within a few ms of the trip, so the force is looked 5 ms ahead (tripping at
         // about 135 N) and the tension they hold stays under 150 N.
         force_lead_s: 0.005,
+        // The cables keep their pre-tension (39.2 N) through every exercise: the healthy
+        // runs' load cells read 2.3 N at the least (the reflex spasticity's stretch); under
+        // 1 N a cable has gone slack or snapped, or its motor pays it out (a stuck pulley
+        // encoder in extension). Off with the cables detached.
+        min_force_n: match file.cables.attached && file.cables.initial_tension_n > 0.0 {
+            true => 1.0,
+            false => f64::NEG_INFINITY,
+        },
         max_torque_nm: file.controller.max_torque_nm * 1.01,
         following_rad: 30f64.to_radians(),
         // The pulleys stick in their Coulomb friction at the start and through a reversal

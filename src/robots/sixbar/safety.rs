@@ -80,6 +80,7 @@ pub fn plan(
         max_speed_radps: 3.0 * file.controller.speed_radps.abs().max(0.5),
         max_force_n: 400.0,
         force_lead_s: 0.0,
+        min_force_n: f64::NEG_INFINITY,
         max_torque_nm: peak * 1.01,
         following_rad: 10f64.to_radians(),
         stale_s: crate::safety::encoder_stale_s(period, count, file.controller.speed_radps),
