@@ -255,20 +255,19 @@ pub struct Timed {
 
 /// Prepares a scenario, runs it and writes its recording; times the run and the recording.
 pub fn run_and_record(scenario: &Scenario, rrd: Option<&Path>, keep_trace: bool) -> Result<Timed> {
-    record_prepared(
-        robots::prepare(scenario)?.as_ref(),
-        scenario,
-        rrd,
-        keep_trace,
-    )
+    let (prepared, healthy) = robots::prepare_concurrent(scenario)?;
+    record_prepared(prepared.as_ref(), scenario, rrd, keep_trace, healthy)
 }
 
-/// Runs a prepared scenario and writes its recording; times both.
+/// Runs a prepared scenario and writes its recording; times both. With `healthy` (the check
+/// of [`robots::prepare_concurrent`]), the recording is kept only once that check has passed:
+/// its error is the run's, and no recording is left.
 pub fn record_prepared(
     prepared: &dyn robots::Prepared,
     scenario: &Scenario,
     rrd: Option<&Path>,
     keep_trace: bool,
+    healthy: Option<robots::HealthyCheck>,
 ) -> Result<Timed> {
     let app = format!("rehabsim/{}", scenario.meta.name);
     let mut writer = rrd
@@ -279,6 +278,10 @@ pub fn record_prepared(
         .as_mut()
         .map(|w| w as &mut dyn crate::trace::TraceSink);
     let output = prepared.run(keep_trace || rrd.is_some(), sink)?;
+    // The recording is kept only once the healthy run has passed its supervisor.
+    if let Some(h) = healthy {
+        h.wait()?;
+    }
     if let Some(w) = writer {
         w.finish(&output.trace)?;
     }
@@ -330,7 +333,7 @@ fn run(args: &RunArgs) -> Result<()> {
     for p in [&args.json, &args.csv, &args.table].into_iter().flatten() {
         AtomicFile::new(p)?;
     }
-    let prepared = robots::prepare(&scenario)?;
+    let (prepared, healthy) = robots::prepare_concurrent(&scenario)?;
     if args.table.is_some() && !prepared.has_table() {
         return Err(scenario.error(format!(
             "--table: robot '{}' has no table of its runs",
@@ -343,6 +346,7 @@ fn run(args: &RunArgs) -> Result<()> {
         &scenario,
         rrd.as_deref(),
         args.csv.is_some() || args.table.is_some(),
+        healthy,
     )
     .map_err(|e| of_scenario(&scenario, e))?;
     emit(&table(&timed));

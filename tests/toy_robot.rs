@@ -513,7 +513,8 @@ fn a_toy_robot_runs_records_and_validates_through_the_robot_interface() {
     // cable pulls and the pendulum swings.
     let dir = tempfile::tempdir().unwrap();
     let rrd = dir.path().join("toy.rrd");
-    let timed = rehabsim::cli::record_prepared(prepared.as_ref(), &s, Some(&rrd), true).unwrap();
+    let timed =
+        rehabsim::cli::record_prepared(prepared.as_ref(), &s, Some(&rrd), true, None).unwrap();
     let o = &timed.output;
     assert!(o.incomplete.is_none());
     assert_eq!(o.physics_steps, 6000);

@@ -328,6 +328,15 @@ pub fn prepare(scenario: &Scenario) -> Result<Box<dyn Prepared>> {
 /// recording): a supervisor that trips on the healthy run is mis-configured, and the error
 /// names the limit it broke and when.
 pub fn check_healthy(scenario: &Scenario, prepared: &dyn Prepared) -> Result<()> {
+    match healthy_variant(scenario, prepared)? {
+        Some(healthy) => run_healthy(scenario, &healthy),
+        None => Ok(()),
+    }
+}
+
+/// The healthy scenario [`check_healthy`] runs (`None`: no acting supervisor, nothing to
+/// run); the error of faults or a supervisor on a robot without hooks for them.
+fn healthy_variant(scenario: &Scenario, prepared: &dyn Prepared) -> Result<Option<Scenario>> {
     let Some(plan) = prepared.safety() else {
         if crate::safety::declared(scenario) {
             return Err(scenario.error(format!(
@@ -335,14 +344,48 @@ pub fn check_healthy(scenario: &Scenario, prepared: &dyn Prepared) -> Result<()>
                 scenario.meta.robot
             )));
         }
-        return Ok(());
+        return Ok(None);
     };
-    if !plan.limits.enabled {
-        return Ok(());
+    match plan.limits.enabled {
+        true => crate::safety::without_faults(scenario).map(Some),
+        false => Ok(None),
     }
-    let healthy = crate::safety::without_faults(scenario)?;
-    let out = robot(&healthy)?.prepare(&healthy)?.simulate(false)?;
+}
+
+/// Runs `healthy`, the healthy variant of `scenario`: the error of its supervisor's trip.
+fn run_healthy(scenario: &Scenario, healthy: &Scenario) -> Result<()> {
+    let out = robot(healthy)?.prepare(healthy)?.simulate(false)?;
     crate::safety::healthy_trip(scenario, &out.metrics)
+}
+
+/// The healthy run of a supervised scenario on a thread of its own, while the faulted run goes
+/// on ([`prepare_concurrent`]); the two share nothing, so each is what it would be alone.
+pub struct HealthyCheck(std::thread::JoinHandle<Result<()>>);
+
+impl HealthyCheck {
+    /// Waits for the healthy run: the error of a supervisor that tripped on it.
+    pub fn wait(self) -> Result<()> {
+        self.0.join().unwrap_or_else(|_| {
+            Err(crate::error::Error::Simulation(
+                "the healthy run's thread panicked".into(),
+            ))
+        })
+    }
+}
+
+/// [`prepare`], with the healthy run of an acting supervisor started on a thread of its own
+/// instead of before: its check, returned, must be waited for before the faulted run's
+/// outputs are kept (on two cores a faulted scenario then takes about one run's time, not two).
+pub fn prepare_concurrent(
+    scenario: &Scenario,
+) -> Result<(Box<dyn Prepared>, Option<HealthyCheck>)> {
+    let prepared = robot(scenario)?.prepare(scenario)?;
+    check_reference(scenario, prepared.as_ref())?;
+    let check = healthy_variant(scenario, prepared.as_ref())?.map(|healthy| {
+        let scenario = scenario.clone();
+        HealthyCheck(std::thread::spawn(move || run_healthy(&scenario, &healthy)))
+    });
+    Ok((prepared, check))
 }
 
 /// Checks the `[reference]` keys of a prepared scenario against its metrics.
