@@ -103,7 +103,8 @@ pub struct RomresSafety {
     /// Faults, supervisor, harm.
     pub safety: Safety,
     last: Option<(f64, [f64; 2])>,
-    state: String,
+    /// The machine's last state, and its name (for the triggers; formatted when it changes).
+    state: (State, String),
     locked_rad: Option<[f64; 2]>,
     dt_s: f64,
     /// Which cables the load cells read slack at the last control instant.
@@ -116,11 +117,13 @@ impl RomresSafety {
         RomresSafety {
             safety,
             last: None,
-            state: State {
-                mode: Mode::Passive,
-                direction: Direction::Flexion,
-            }
-            .name(),
+            state: {
+                let start = State {
+                    mode: Mode::Passive,
+                    direction: Direction::Flexion,
+                };
+                (start, start.name())
+            },
             locked_rad: None,
             dt_s,
             slack: [false; 2],
@@ -133,7 +136,7 @@ impl RomresSafety {
         self.safety.control_instant(&Context {
             t_s,
             gait_percent: None,
-            state: Some(&self.state),
+            state: Some(&self.state.1),
             angles_rad: &[limb_rad],
         });
         self.safety.timing(t_s)
@@ -154,7 +157,9 @@ impl RomresSafety {
     /// The supervisor's checks on the device's measurements and command; its events (and the
     /// faults') go into `trace`'s log when there is one.
     pub fn supervise(&mut self, s: &Sensors, cmd: &Command, trace: Option<&mut Trace>) {
-        self.state = cmd.state.name();
+        if cmd.state != self.state.0 {
+            self.state = (cmd.state, cmd.state.name());
+        }
         let rates = match self.last {
             Some((t, q)) if s.t_s > t => [0, 1].map(|i| (s.pulley_rad[i] - q[i]) / (s.t_s - t)),
             _ => [0.0; 2],
