@@ -249,7 +249,8 @@ pub fn main() -> ExitCode {
 pub struct Timed {
     /// The run.
     pub output: RunOutput,
-    /// Wall time of the simulation loop and recording, s.
+    /// Wall time of the simulation loop and recording (and of the wait for a faulted
+    /// scenario's healthy run, [`robots::prepare_concurrent`]), s.
     pub wall_time_s: f64,
 }
 
@@ -277,11 +278,13 @@ pub fn record_prepared(
     let sink = writer
         .as_mut()
         .map(|w| w as &mut dyn crate::trace::TraceSink);
-    let output = prepared.run(keep_trace || rrd.is_some(), sink)?;
-    // The recording is kept only once the healthy run has passed its supervisor.
+    let output = prepared.run(keep_trace || rrd.is_some(), sink);
+    // The recording is kept only once the healthy run has passed its supervisor; a
+    // mis-configured supervisor is the error to report even when the faulted run failed.
     if let Some(h) = healthy {
         h.wait()?;
     }
+    let output = output?;
     if let Some(w) = writer {
         w.finish(&output.trace)?;
     }

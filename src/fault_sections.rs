@@ -292,7 +292,7 @@ pub struct SupervisorSection {
     /// The least tension a load cell may read, N: under it a cable has gone slack or snapped,
     /// or its motor is paying it out (default the robot's: ROMRES's 1 N, its cables carrying
     /// their pre-tension through every exercise; none on the cable leg and the six-bar, whose
-    /// interaction forces rightly pass zero).
+    /// interaction forces rightly pass zero; a negative value turns it off).
     #[serde(default)]
     pub min_force_n: Option<f64>,
     /// Actuator torque (or tension) limit at the joints, N·m (default the robot's).

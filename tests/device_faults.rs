@@ -599,21 +599,27 @@ fn a_stuck_romres_pulley_encoder_in_extension_is_braked_when_its_cable_goes_slac
     assert_eq!(o.metrics.get("safety.ended_safe"), Some(0.0));
 }
 
-/// Cable 1 slack for 0.5 s while the limb extends: the brakes hold pulley 2 and let pulley 1 go
-/// while its load cell reads the cable slack, so that the cable takes the limb up again under
-/// the force limit (held fixed, the pulley caught it at 156 N).
+/// A run that stops before its end did not end safe, whatever it measured until then: the cable
+/// leg's (its own output) as ROMRES's (the shared one) reports `safety.ended_safe` 0.
 #[test]
-fn a_slack_romres_cable_takes_the_limb_up_again_under_the_force_limit() {
-    let base = scenario(
-        "scenarios/romres_passive.toml",
-        &["scenario.duration_s=92.0"],
+fn a_supervised_run_that_diverges_does_not_end_safe() {
+    let s = scenario(
+        "scenarios/cable_leg_cable_snap.toml",
+        &[
+            "scenario.duration_s=5.0",
+            "physics.max_joint_speed_radps=0.8",
+        ],
     );
-    let s = with_fault(&base, true, FaultKind::CableSlack, Some("cable1"), 90.75);
-    let o = rehabsim::robots::simulate(&s, false).unwrap();
-    let m = |k: &str| o.metrics.get(k).unwrap();
-    assert!(m("safety.detected_s") - 90.75 < 0.01);
-    let peak = m("safety.peak_interaction_force_n");
-    assert!((50.0..150.0).contains(&peak), "{peak} N");
-    assert_eq!(m("safety.excursion_deg"), 0.0);
-    assert_eq!(m("safety.ended_safe"), 1.0);
+    let o = rehabsim::robots::robot(&s)
+        .unwrap()
+        .prepare(&s)
+        .unwrap()
+        .simulate(false)
+        .unwrap();
+    assert!(o
+        .incomplete
+        .as_deref()
+        .is_some_and(|w| w.contains("diverged")));
+    assert_eq!(o.metrics.get("safety.ended_safe"), Some(0.0));
+    assert!(o.metrics.get("safety.excursion_deg").unwrap() < 5.0);
 }

@@ -60,15 +60,7 @@ impl RunOutput {
         mut metrics: Metrics,
         reference: &std::collections::BTreeMap<String, f64>,
     ) -> RunOutput {
-        if outcome.incomplete.is_some() {
-            for (_, v) in metrics
-                .0
-                .iter_mut()
-                .filter(|(k, _)| k == "safety.ended_safe")
-            {
-                *v = crate::metrics::MetricValue::Number(0.0);
-            }
-        }
+        ended_unsafe_if_incomplete(&mut metrics, outcome.incomplete.is_some());
         RunOutput {
             scenario: meta.name.clone(),
             robot: robot.into(),
@@ -80,6 +72,21 @@ impl RunOutput {
             incomplete: outcome.incomplete,
             per_cycle: Vec::new(),
         }
+    }
+}
+
+/// A run that stopped before its end (diverged, interrupted) did not end safe: its
+/// `safety.ended_safe`, when it has one, reads 0 whatever the harm measured until then.
+pub fn ended_unsafe_if_incomplete(metrics: &mut Metrics, incomplete: bool) {
+    if !incomplete {
+        return;
+    }
+    for (_, v) in metrics
+        .0
+        .iter_mut()
+        .filter(|(k, _)| k == "safety.ended_safe")
+    {
+        *v = crate::metrics::MetricValue::Number(0.0);
     }
 }
 
@@ -365,10 +372,13 @@ pub struct HealthyCheck(std::thread::JoinHandle<Result<()>>);
 impl HealthyCheck {
     /// Waits for the healthy run: the error of a supervisor that tripped on it.
     pub fn wait(self) -> Result<()> {
-        self.0.join().unwrap_or_else(|_| {
-            Err(crate::error::Error::Simulation(
-                "the healthy run's thread panicked".into(),
-            ))
+        self.0.join().unwrap_or_else(|panic| {
+            let why = (panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .or_else(|| panic.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            Err(crate::error::Error::Simulation(format!(
+                "the healthy run's thread panicked: {why}"
+            )))
         })
     }
 }

@@ -239,8 +239,9 @@ pub fn check_supervisor(
     )?;
     let least = s.min_force_n.unwrap_or(p.min_force_n);
     if let Some(v) = s.min_force_n {
-        let what = format!("a tension in N under supervisor.max_force_n = {force}");
-        scenario.check_range("supervisor.min_force_n", v, 0.0..force, &what)?;
+        let what =
+            format!("a tension in N under supervisor.max_force_n = {force} (negative: no check)");
+        scenario.check_range("supervisor.min_force_n", v, -f64::MAX..force, &what)?;
     }
     let torque = s.max_torque_nm.unwrap_or(p.max_torque_nm);
     positive("max_torque_nm", torque)?;

@@ -378,12 +378,14 @@ impl Setup {
     }
 
     fn output(&self, out: SimOut) -> RunOutput {
+        let mut metrics = out.metrics;
+        crate::robots::ended_unsafe_if_incomplete(&mut metrics, out.incomplete.is_some());
         RunOutput {
             scenario: self.file.scenario.name.clone(),
             robot: super::NAME.into(),
             sim_time_s: out.sim_time_s,
             physics_steps: out.physics_steps,
-            metrics: out.metrics,
+            metrics,
             reference: crate::robots::published(&self.file.reference),
             trace: out.trace,
             incomplete: out.incomplete,

@@ -4,9 +4,6 @@
 //! machine's states for a trigger; the exercise's range [θ_min, θ_max]. The response the
 //! device has is its brakes: each pulley held where it was (the drive's position loop at ten
 //! times the high impedance's stiffness, within the motor's torque) and each elevator halted;
-//! a pulley whose load cell reads its cable slack (under `supervisor.min_force_n`) let go, and
-//! held again where it is once the cable carries (held fixed, it would catch the limb with the
-//! stretch of all the motion the limb made meanwhile);
 //! a controlled stop ramps the motors' command into that hold. The supervisor sees what the
 //! device measures: the inclinometer (the end stops), the pulley encoders (their rate, their
 //! following of the pulley references), the load cells (the cables' pull at the splint, the
@@ -107,8 +104,6 @@ pub struct RomresSafety {
     state: (State, String),
     locked_rad: Option<[f64; 2]>,
     dt_s: f64,
-    /// Which cables the load cells read slack at the last control instant.
-    slack: [bool; 2],
 }
 
 impl RomresSafety {
@@ -126,7 +121,6 @@ impl RomresSafety {
             },
             locked_rad: None,
             dt_s,
-            slack: [false; 2],
         }
     }
 
@@ -165,8 +159,6 @@ impl RomresSafety {
             _ => [0.0; 2],
         };
         self.last = Some((s.t_s, s.pulley_rad));
-        let least = self.safety.supervisor.limits().min_force_n;
-        self.slack = s.load_cell_n.map(|f| f < least);
         let others = [s.load_cell_n[0], s.load_cell_n[1], s.inclinometer_rad];
         self.safety.supervise(&Observation {
             t_s: s.t_s,
@@ -186,9 +178,8 @@ impl RomresSafety {
     }
 
     /// The pulley motors' torques and the elevators' rates at `t_s` for the commanded ones:
-    /// the supervisor's response (the brakes hold each pulley where it was, a pulley whose
-    /// cable read slack at the last instant let go, and halt the elevators; a controlled stop
-    /// ramps into that hold; safe torque off: no torque, the
+    /// the supervisor's response (the brakes hold each pulley where it was and halt the
+    /// elevators; a controlled stop ramps into that hold; safe torque off: no torque, the
     /// elevators halted), then the motors' and drives' faults (not a brake's).
     /// `psi`, `psi_rate`: the pulleys' angles and rates in the engine; `gains`: the high
     /// impedance's stiffness and damping; `peak`: the motors' torque limit.
@@ -203,19 +194,8 @@ impl RomresSafety {
         if !matches!(out, Output::Normal) && self.locked_rad.is_none() {
             self.locked_rad = Some(psi);
         }
-        if matches!(out, Output::Safe(Response::Brake)) {
-            if let Some(lock) = self.locked_rad.as_mut() {
-                for i in (0..2).filter(|&i| self.slack[i]) {
-                    lock[i] = psi[i];
-                }
-            }
-        }
-        let slack = self.slack;
         let lock = self.locked_rad.unwrap_or(psi);
         let brake = |i: usize| {
-            if slack[i] {
-                return 0.0;
-            }
             let (k, d) = (
                 BRAKE_STIFFNESS_FACTOR * gains[0],
                 BRAKE_DAMPING_FACTOR * gains[1],
