@@ -623,3 +623,17 @@ fn a_supervised_run_that_diverges_does_not_end_safe() {
     assert_eq!(o.metrics.get("safety.ended_safe"), Some(0.0));
     assert!(o.metrics.get("safety.excursion_deg").unwrap() < 5.0);
 }
+
+/// `supervisor.min_force_n`: ROMRES's default 1 N, a scenario's own value, and a negative one
+/// turning the slack check off (not a negative least reading that a slack cable's noise passes).
+#[test]
+fn romres_slack_check_takes_its_default_a_value_or_off() {
+    let least = |o: &[&str]| {
+        let s = scenario(ROMRES_LOSS, o);
+        let p = rehabsim::robots::robot(&s).unwrap().prepare(&s).unwrap();
+        p.safety().unwrap().limits.min_force_n
+    };
+    assert_eq!(least(&[]), 1.0);
+    assert_eq!(least(&["supervisor.min_force_n=5.0"]), 5.0);
+    assert_eq!(least(&["supervisor.min_force_n=-0.5"]), f64::NEG_INFINITY);
+}

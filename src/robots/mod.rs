@@ -322,26 +322,30 @@ pub fn robot(scenario: &Scenario) -> Result<&'static dyn Robot> {
 }
 
 /// Prepares a scenario with its robot, and checks that every `[reference]` key names one of
-/// the run's metrics (a typo there would otherwise print nothing beside the results).
+/// the run's metrics (a typo there would otherwise print nothing beside the results). A
+/// scenario with `[[fault]]` or `[supervisor]` on a robot without hooks for them is refused;
+/// one with an acting supervisor is first run healthy (without its faults, no recording): a
+/// supervisor that trips on the healthy run is mis-configured, and the error names the limit
+/// it broke and when.
 pub fn prepare(scenario: &Scenario) -> Result<Box<dyn Prepared>> {
-    let prepared = robot(scenario)?.prepare(scenario)?;
-    check_reference(scenario, prepared.as_ref())?;
-    check_healthy(scenario, prepared.as_ref())?;
+    let (prepared, healthy) = prepare_checked(scenario)?;
+    if let Some(healthy) = healthy {
+        run_healthy(scenario, &healthy)?;
+    }
     Ok(prepared)
 }
 
-/// A scenario with `[[fault]]` or `[supervisor]` on a robot without hooks for them is
-/// refused; one with an acting supervisor is first run healthy (without its faults, no
-/// recording): a supervisor that trips on the healthy run is mis-configured, and the error
-/// names the limit it broke and when.
-pub fn check_healthy(scenario: &Scenario, prepared: &dyn Prepared) -> Result<()> {
-    match healthy_variant(scenario, prepared)? {
-        Some(healthy) => run_healthy(scenario, &healthy),
-        None => Ok(()),
-    }
+/// The prepared scenario with its `[reference]` checked, and the healthy variant its
+/// supervisor must pass, not yet run ([`prepare`] runs it first, [`prepare_concurrent`]
+/// beside the faulted run).
+fn prepare_checked(scenario: &Scenario) -> Result<(Box<dyn Prepared>, Option<Scenario>)> {
+    let prepared = robot(scenario)?.prepare(scenario)?;
+    check_reference(scenario, prepared.as_ref())?;
+    let healthy = healthy_variant(scenario, prepared.as_ref())?;
+    Ok((prepared, healthy))
 }
 
-/// The healthy scenario [`check_healthy`] runs (`None`: no acting supervisor, nothing to
+/// The healthy scenario a supervised one must pass (`None`: no acting supervisor, nothing to
 /// run); the error of faults or a supervisor on a robot without hooks for them.
 fn healthy_variant(scenario: &Scenario, prepared: &dyn Prepared) -> Result<Option<Scenario>> {
     let Some(plan) = prepared.safety() else {
@@ -389,9 +393,8 @@ impl HealthyCheck {
 pub fn prepare_concurrent(
     scenario: &Scenario,
 ) -> Result<(Box<dyn Prepared>, Option<HealthyCheck>)> {
-    let prepared = robot(scenario)?.prepare(scenario)?;
-    check_reference(scenario, prepared.as_ref())?;
-    let check = healthy_variant(scenario, prepared.as_ref())?.map(|healthy| {
+    let (prepared, healthy) = prepare_checked(scenario)?;
+    let check = healthy.map(|healthy| {
         let scenario = scenario.clone();
         HealthyCheck(std::thread::spawn(move || run_healthy(&scenario, &healthy)))
     });

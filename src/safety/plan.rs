@@ -237,12 +237,21 @@ pub fn check_supervisor(
         0.0..1.0,
         "a look-ahead in seconds",
     )?;
-    let least = s.min_force_n.unwrap_or(p.min_force_n);
-    if let Some(v) = s.min_force_n {
-        let what =
-            format!("a tension in N under supervisor.max_force_n = {force} (negative: no check)");
-        scenario.check_range("supervisor.min_force_n", v, -f64::MAX..force, &what)?;
-    }
+    let least = match s.min_force_n {
+        Some(v) => {
+            let what = format!(
+                "a tension in N under supervisor.max_force_n = {force} (negative: no check)"
+            );
+            scenario.check_range("supervisor.min_force_n", v, -f64::MAX..force, &what)?;
+            // Negative is off, not a negative least reading a slack cable's noise could pass.
+            if v < 0.0 {
+                f64::NEG_INFINITY
+            } else {
+                v
+            }
+        }
+        None => p.min_force_n,
+    };
     let torque = s.max_torque_nm.unwrap_or(p.max_torque_nm);
     positive("max_torque_nm", torque)?;
     let following = s
