@@ -186,9 +186,9 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
 
 /// What the supervisor cannot prevent, named in the README: the matrix's exceptions (the
 /// cable leg's patient's own jerk or spasm, which the brakes hold only as far as the cables
-/// pull, the knee pressed onto its hyperextension stop; ROMRES's limb falling when a cable snaps or goes
-/// slack, which no brake of the other cable can hold, and the slack cable's shock as it takes
-/// the moved limb up again).
+/// pull, the knee pressed onto its hyperextension stop; ROMRES's limb falling when the cable
+/// that holds it against gravity snaps or goes slack, which no brake of the other cable can
+/// hold, and the slack cable's shock as it takes the fallen limb up again).
 fn unseen(robot: &str, kind: FaultKind) -> bool {
     matches!(
         (robot, kind),
@@ -558,6 +558,30 @@ fn romres_supervisor_keeps_the_limb_safe_and_without_it_the_matrix_shows_harm() 
         f_off > f_on + 50.0,
         "stuck encoder: {f_off} N off, {f_on} N on"
     );
+}
+
+/// Cable 1 slack for 0.5 s while the limb extends: the brakes lock both pulleys, and cable 2's
+/// pre-tension would pull the limb that nothing holds (it swung 5.7 deg and met cable 1 again
+/// 0.97 deg from its lock: 155.8 N). Pulley 2's hold point pays cable 2's measured stretch out
+/// once, and cable 1 takes the limb up again under the 150 N limit (62.5 N).
+#[test]
+fn a_slack_romres_cables_partner_is_eased_so_that_its_take_up_stays_under_the_force_limit() {
+    let base = scenario(
+        "scenarios/romres_passive.toml",
+        &["scenario.duration_s=91.6"],
+    );
+    let on = with_fault(&base, true, FaultKind::CableSlack, Some("cable1"), 90.75);
+    let o = rehabsim::robots::simulate(&on, false).unwrap();
+    let m = |k: &str| o.metrics.get(k).unwrap();
+    let detected = m("safety.detected_s");
+    assert!(
+        (90.75..90.76).contains(&detected),
+        "detected at {detected} s"
+    );
+    let peak = m("safety.peak_interaction_force_n");
+    assert!(peak < 100.0, "take-up {peak} N");
+    assert_eq!(m("safety.ended_safe"), 1.0);
+    assert_eq!(m("safety.excursion_deg"), 0.0);
 }
 
 /// A stuck pulley encoder while the limb extends: the controller, seeing pulley 1 stand still

@@ -8,10 +8,19 @@
 //! device measures: the inclinometer (the end stops), the pulley encoders (their rate, their
 //! following of the pulley references), the load cells (the cables' pull at the splint, the
 //! interaction force) and the commanded torques.
+//!
+//! A cable the brakes hold while its load cell reads it slack (snapped, slack, paid out)
+//! holds nothing, and the other cable's pre-tension, locked in by its brake, would pull the
+//! limb that nothing else holds: the other pulley's hold point then pays that cable's
+//! measured stretch out, once (its load cell's reading over the cable's stiffness EA/ℓ, the
+//! model's ℓ at the inclinometer's angle), leaving the limb to gravity and to whichever
+//! cable takes it up. A load cell that drops out over a taut cable moves no brake of its own
+//! cable; it eases the other, and the taut one still holds.
 
 use super::config::RomresFile;
 use super::controller::machine::{Direction, Mode, State};
 use super::controller::{Command, Sensors};
+use super::geometry::{Geometry, WIND};
 use crate::cosim::Timing;
 use crate::error::Result;
 use crate::physics::World;
@@ -93,6 +102,11 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
 const BRAKE_STIFFNESS_FACTOR: f64 = 10.0;
 const BRAKE_DAMPING_FACTOR: f64 = 2.0;
 
+/// How fast a brake's hold point pays a cable's stretch out, rad/s of pulley (a 40 N
+/// stretch, about 0.2 rad, in 7 ms): a step in the hold point would throw an unloaded pulley
+/// past the engine's speed bound.
+const EASE_RATE_RADPS: f64 = 30.0;
+
 /// ROMRES's safety layer: the shared one, the pulley encoders' last reading, the machine's
 /// last state, and where the brakes locked the pulleys.
 #[derive(Clone, Debug)]
@@ -103,12 +117,18 @@ pub struct RomresSafety {
     /// The machine's last state, and its name (for the triggers; formatted when it changes).
     state: (State, String),
     locked_rad: Option<[f64; 2]>,
+    /// The hold points once a slack cable's partner has its stretch paid out, which the
+    /// brakes' hold points move to at [`EASE_RATE_RADPS`].
+    eased: Option<[f64; 2]>,
+    /// The controller's model of the rig, and the cables' axial stiffness EA, N.
+    geometry: (Geometry, f64),
     dt_s: f64,
 }
 
 impl RomresSafety {
-    /// A run's; `dt_s`: the physics step.
-    pub fn new(safety: Safety, dt_s: f64) -> RomresSafety {
+    /// A run's; `geometry`: the controller's model of the rig and the cables' axial stiffness
+    /// (N); `dt_s`: the physics step.
+    pub fn new(safety: Safety, geometry: (Geometry, f64), dt_s: f64) -> RomresSafety {
         RomresSafety {
             safety,
             last: None,
@@ -120,7 +140,30 @@ impl RomresSafety {
                 (start, start.name())
             },
             locked_rad: None,
+            eased: None,
+            geometry,
             dt_s,
+        }
+    }
+
+    /// While the brakes hold and one load cell reads its cable slack and the other its cable
+    /// carrying: the carrying cable's stretch paid out, once (the module's note).
+    fn ease(&mut self, s: &Sensors) {
+        let least = self.safety.supervisor.limits().min_force_n;
+        let (Some(&lock), None) = (self.locked_rad.as_ref(), self.eased) else {
+            return;
+        };
+        let (g, ea) = &self.geometry;
+        for (slack, other) in [(0, 1), (1, 0)] {
+            let f = s.load_cell_n[other];
+            if s.load_cell_n[slack] < least && f >= least {
+                let l = g.cable_length(other, s.inclinometer_rad, s.elevator_m[other]);
+                // ℓᵢ = Cᵢ − wᵢ rᵢ ψᵢ: the pulley turns −wᵢ Δℓ / rᵢ for a cable Δℓ longer.
+                let mut target = lock;
+                target[other] -= WIND[other] * (f * l / ea) / g.pulley_radius_m[other];
+                self.eased = Some(target);
+                return;
+            }
         }
     }
 
@@ -170,6 +213,7 @@ impl RomresSafety {
             torques_nm: &cmd.pulley_torque_nm,
             others: &others,
         });
+        self.ease(s);
         if let Some(t) = trace {
             for (te, text) in self.safety.take_events() {
                 t.event(te, (te / self.dt_s).round() as i64, text);
@@ -193,6 +237,12 @@ impl RomresSafety {
         let out = self.safety.output(t_s);
         if !matches!(out, Output::Normal) && self.locked_rad.is_none() {
             self.locked_rad = Some(psi);
+        }
+        if let (Some(lock), Some(target)) = (self.locked_rad.as_mut(), self.eased) {
+            let step = EASE_RATE_RADPS * self.dt_s;
+            for i in 0..2 {
+                lock[i] += (target[i] - lock[i]).clamp(-step, step);
+            }
         }
         let lock = self.locked_rad.unwrap_or(psi);
         let brake = |i: usize| {

@@ -564,8 +564,10 @@ impl Setup {
             step_start: None,
             direction: 1.0,
             body: self.patient_state(&q0),
-            safety: (self.safety.as_ref())
-                .map(|p| super::safety::RomresSafety::new(p.start(seed), self.schedule.dt_s)),
+            safety: (self.safety.as_ref()).map(|p| {
+                let model = (self.geometry, self.file.cables.axial_stiffness_n);
+                super::safety::RomresSafety::new(p.start(seed), model, self.schedule.dt_s)
+            }),
             slip: [Some(0.0); 2],
         };
         if self.patient.is_some() {
