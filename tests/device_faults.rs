@@ -184,17 +184,19 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
     }
 }
 
-/// What the supervisor cannot prevent, named in the README: the matrix's exceptions (the
-/// cable leg's patient's own jerk or spasm, which the brakes hold only as far as the cables
-/// pull, the knee pressed onto its hyperextension stop; ROMRES's limb falling when the cable
-/// that holds it against gravity snaps or goes slack, which no brake of the other cable can
-/// hold, and the slack cable's shock as it takes the fallen limb up again).
-fn unseen(robot: &str, kind: FaultKind) -> bool {
-    matches!(
-        (robot, kind),
-        ("cable_leg", FaultKind::Jerk | FaultKind::Spasm)
-            | ("romres", FaultKind::CableSnap | FaultKind::CableSlack)
-    )
+/// What the supervisor cannot prevent, named in the README: the matrix's exceptions. The cable
+/// leg's patient's own jerk, which the brakes hold only as far as the cables pull: the knee
+/// pressed onto its hyperextension stop (5 deg beyond the range) and no further than the
+/// stop's give. ROMRES's limb falling out of its range when the cable that holds it against
+/// gravity snaps or goes slack, which no brake of the other cable can hold (a slack cable taken
+/// up again on a limb that did not fall must stay under the force limit).
+fn unseen(robot: &str, r: &matrix::Row) -> bool {
+    let excursion = r.get("excursion_deg").unwrap();
+    match (robot, r.kind) {
+        ("cable_leg", FaultKind::Jerk) => excursion <= 5.1,
+        ("romres", FaultKind::CableSnap | FaultKind::CableSlack) => excursion > 5.0,
+        _ => false,
+    }
 }
 
 /// The matrices on and off; with `more_unsafe_off`, off must end unsafe in more cases.
@@ -225,7 +227,7 @@ fn check_matrix(
         let harmed = r.get("excursion_deg").unwrap() > limit || !r.ended_safe();
         if harmed {
             assert!(
-                unseen(&robot, r.kind),
+                unseen(&robot, r),
                 "{name}: excursion {:?} deg, force {:?} N",
                 r.get("excursion_deg"),
                 r.get("peak_interaction_force_n")
