@@ -184,6 +184,9 @@ impl rehabsim::cosim::Controller for LoggingRef<'_> {
     }
 }
 
+/// How far a limb may leave its range with the supervisor on, deg (the 5 deg).
+const LIMIT_DEG: f64 = 5.01;
+
 /// What the supervisor cannot prevent, named in the README: the matrix's exceptions. The cable
 /// leg's patient's own jerk, which the brakes hold only as far as the cables pull: the knee
 /// pressed onto its hyperextension stop (5 deg beyond the range) and no further than the
@@ -194,7 +197,7 @@ fn unseen(robot: &str, r: &matrix::Row) -> bool {
     let excursion = r.get("excursion_deg").unwrap();
     match (robot, r.kind) {
         ("cable_leg", FaultKind::Jerk) => excursion <= 5.1,
-        ("romres", FaultKind::CableSnap | FaultKind::CableSlack) => excursion > 5.0,
+        ("romres", FaultKind::CableSnap | FaultKind::CableSlack) => excursion > LIMIT_DEG,
         _ => false,
     }
 }
@@ -210,7 +213,6 @@ fn check_matrix(
     let robot = base.meta.robot.clone();
     let on = matrix::run(&base, true, onsets, 2).unwrap();
     assert!(on.len() >= 8 * onsets.len(), "{} cases", on.len());
-    let limit = 5.01;
     let mut exceptions = Vec::new();
     for r in &on {
         let name = format!("{robot} {} at {} s", r.kind.name(), r.onset_s);
@@ -224,7 +226,7 @@ fn check_matrix(
                 safe - d
             );
         }
-        let harmed = r.get("excursion_deg").unwrap() > limit || !r.ended_safe();
+        let harmed = r.get("excursion_deg").unwrap() > LIMIT_DEG || !r.ended_safe();
         if harmed {
             assert!(
                 unseen(&robot, r),

@@ -12,10 +12,11 @@
 //! A cable the brakes hold while its load cell reads it slack (snapped, slack, paid out)
 //! holds nothing, and the other cable's pre-tension, locked in by its brake, would pull the
 //! limb that nothing else holds: the other pulley's hold point then pays that cable's
-//! measured stretch out, once (its load cell's reading over the cable's stiffness EA/ℓ, the
-//! model's ℓ at the inclinometer's angle), leaving the limb to gravity and to whichever
-//! cable takes it up. A load cell that drops out over a taut cable moves no brake of its own
-//! cable; it eases the other, and the taut one still holds.
+//! measured stretch out, once (its load cell's reading, at most the pre-tension, over the
+//! cable's stiffness EA/ℓ, the model's ℓ at the inclinometer's angle), leaving the limb to
+//! gravity and to whichever cable takes it up. A load cell that drops out over a taut cable
+//! moves no brake of its own cable; it eases the other by at most its pre-tension's stretch,
+//! and the taut one still holds.
 
 use super::config::RomresFile;
 use super::controller::machine::{Direction, Mode, State};
@@ -102,10 +103,22 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
 const BRAKE_STIFFNESS_FACTOR: f64 = 10.0;
 const BRAKE_DAMPING_FACTOR: f64 = 2.0;
 
-/// How fast a brake's hold point pays a cable's stretch out, rad/s of pulley (a 40 N
-/// stretch, about 0.2 rad, in 7 ms): a step in the hold point would throw an unloaded pulley
-/// past the engine's speed bound.
+/// How fast a brake's hold point pays a cable's stretch out, rad/s of pulley (the 39.2 N
+/// pre-tension's stretch at 100 deg: about 0.35 rad of pulley 1 in 12 ms, 0.72 rad of pulley
+/// 2 in 24 ms): a step in the hold point would throw an unloaded pulley past the engine's
+/// speed bound.
 const EASE_RATE_RADPS: f64 = 30.0;
+
+/// What the supervisor's ease knows of the cables: the file's.
+#[derive(Clone, Copy, Debug)]
+pub struct CableModel {
+    /// The controller's model of the rig.
+    pub geometry: Geometry,
+    /// The cables' axial stiffness EA, N.
+    pub ea_n: f64,
+    /// The pre-tension the cables start with, N.
+    pub pretension_n: f64,
+}
 
 /// ROMRES's safety layer: the shared one, the pulley encoders' last reading, the machine's
 /// last state, and where the brakes locked the pulleys.
@@ -120,15 +133,14 @@ pub struct RomresSafety {
     /// The hold points once a slack cable's partner has its stretch paid out, which the
     /// brakes' hold points move to at [`EASE_RATE_RADPS`].
     eased: Option<[f64; 2]>,
-    /// The controller's model of the rig, and the cables' axial stiffness EA, N.
-    geometry: (Geometry, f64),
+    /// What the ease knows of the cables.
+    cables: CableModel,
     dt_s: f64,
 }
 
 impl RomresSafety {
-    /// A run's; `geometry`: the controller's model of the rig and the cables' axial stiffness
-    /// (N); `dt_s`: the physics step.
-    pub fn new(safety: Safety, geometry: (Geometry, f64), dt_s: f64) -> RomresSafety {
+    /// A run's; `cables`: the rig's model; `dt_s`: the physics step.
+    pub fn new(safety: Safety, cables: CableModel, dt_s: f64) -> RomresSafety {
         RomresSafety {
             safety,
             last: None,
@@ -141,7 +153,7 @@ impl RomresSafety {
             },
             locked_rad: None,
             eased: None,
-            geometry,
+            cables,
             dt_s,
         }
     }
@@ -153,14 +165,16 @@ impl RomresSafety {
         let (Some(&lock), None) = (self.locked_rad.as_ref(), self.eased) else {
             return;
         };
-        let (g, ea) = &self.geometry;
+        let c = &self.cables;
+        let g = &c.geometry;
         for (slack, other) in [(0, 1), (1, 0)] {
-            let f = s.load_cell_n[other];
+            // At most the pre-tension: what the brake locked in, not a faulty cell's reading.
+            let f = s.load_cell_n[other].min(c.pretension_n);
             if s.load_cell_n[slack] < least && f >= least {
                 let l = g.cable_length(other, s.inclinometer_rad, s.elevator_m[other]);
                 // ℓᵢ = Cᵢ − wᵢ rᵢ ψᵢ: the pulley turns −wᵢ Δℓ / rᵢ for a cable Δℓ longer.
                 let mut target = lock;
-                target[other] -= WIND[other] * (f * l / ea) / g.pulley_radius_m[other];
+                target[other] -= WIND[other] * (f * l / c.ea_n) / g.pulley_radius_m[other];
                 self.eased = Some(target);
                 return;
             }
@@ -222,7 +236,8 @@ impl RomresSafety {
     }
 
     /// The pulley motors' torques and the elevators' rates at `t_s` for the commanded ones:
-    /// the supervisor's response (the brakes hold each pulley where it was and halt the
+    /// the supervisor's response (the brakes hold each pulley where it was, or where the
+    /// ease has moved its hold point, and halt the
     /// elevators; a controlled stop ramps into that hold; safe torque off: no torque, the
     /// elevators halted), then the motors' and drives' faults (not a brake's).
     /// `psi`, `psi_rate`: the pulleys' angles and rates in the engine; `gains`: the high

@@ -565,7 +565,12 @@ impl Setup {
             direction: 1.0,
             body: self.patient_state(&q0),
             safety: (self.safety.as_ref()).map(|p| {
-                let model = (self.geometry, self.file.cables.axial_stiffness_n);
+                let c = &self.file.cables;
+                let model = super::safety::CableModel {
+                    geometry: self.geometry,
+                    ea_n: c.axial_stiffness_n,
+                    pretension_n: c.initial_tension_n,
+                };
                 super::safety::RomresSafety::new(p.start(seed), model, self.schedule.dt_s)
             }),
             slip: [Some(0.0); 2],
