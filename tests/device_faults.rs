@@ -586,6 +586,24 @@ fn a_slack_romres_cables_partner_is_eased_so_that_its_take_up_stays_under_the_fo
     assert!(peak < 100.0, "take-up {peak} N");
     assert_eq!(m("safety.ended_safe"), 1.0);
     assert_eq!(m("safety.excursion_deg"), 0.0);
+    // One faulty cell cannot free a cable: load cell 2 dropping out (reading 0) over its taut
+    // cable eases cable 1 by at most its pre-tension's stretch, and cable 2's brake holds.
+    let dropout = with_fault(
+        &base,
+        true,
+        FaultKind::LoadCellDropout,
+        Some("load_cell2"),
+        90.75,
+    );
+    let o = rehabsim::robots::simulate(&dropout, false).unwrap();
+    let m = |k: &str| o.metrics.get(k).unwrap();
+    assert_eq!(
+        o.metrics.get_text("safety.detected_by"),
+        Some("supervisor.min_force_n")
+    );
+    assert_eq!(m("safety.ended_safe"), 1.0);
+    assert_eq!(m("safety.excursion_deg"), 0.0);
+    assert!(m("safety.peak_interaction_force_n") < 50.0);
 }
 
 /// A stuck pulley encoder while the limb extends: the controller, seeing pulley 1 stand still

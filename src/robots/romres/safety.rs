@@ -78,9 +78,10 @@ pub fn plan(scenario: &Scenario, file: &RomresFile) -> Result<Option<Plan>> {
         // runs' load cells read 2.3 N at the least (the reflex spasticity's stretch); under
         // 1 N a cable has gone slack or snapped, or its motor pays it out (a stuck pulley
         // encoder in extension). Off with the cables detached.
-        min_force_n: match file.cables.attached && file.cables.initial_tension_n > 0.0 {
-            true => 1.0,
-            false => f64::NEG_INFINITY,
+        min_force_n: if file.cables.attached && file.cables.initial_tension_n > 0.0 {
+            1.0
+        } else {
+            f64::NEG_INFINITY
         },
         max_torque_nm: file.controller.max_torque_nm * 1.01,
         following_rad: 30f64.to_radians(),
@@ -161,10 +162,10 @@ impl RomresSafety {
     /// While the brakes hold and one load cell reads its cable slack and the other its cable
     /// carrying: the carrying cable's stretch paid out, once (the module's note).
     fn ease(&mut self, s: &Sensors) {
-        let least = self.safety.supervisor.limits().min_force_n;
         let (Some(&lock), None) = (self.locked_rad.as_ref(), self.eased) else {
             return;
         };
+        let least = self.safety.supervisor.limits().min_force_n;
         let c = &self.cables;
         let g = &c.geometry;
         for (slack, other) in [(0, 1), (1, 0)] {
